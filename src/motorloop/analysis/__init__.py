@@ -1,0 +1,1 @@
+"""Population analyses: pure functions from arrays to xarray results (no file I/O)."""

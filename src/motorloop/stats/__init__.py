@@ -1,0 +1,1 @@
+"""Statistics: bootstrap, rank tests, multiple comparisons, distribution tests."""
