@@ -1,0 +1,25 @@
+# motorloop: goal-driven models of motor control, from raw recordings to the papers' figures.
+# Run `snakemake --cores 2`; see README.md for stages, profiles and real data.
+import os
+
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: os.path.join(workflow.basedir, "config.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/data.smk"
+include: "workflow/rules/neural.smk"
+include: "workflow/rules/figures.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        neural_artifacts(),
+        "results/p3_dtdm/ingested/betas.nc",
+        "results/p3_dtdm/ingested/lift_kinematics.nc",
+        "results/neural/figures/pca_trajectories.png",

@@ -1,0 +1,179 @@
+# motorloop default run: built-in data at the papers' sizes, analyses at laptop scale.
+# Every key is described in workflow/schemas/config.schema.yaml. Overlays:
+#   --configfile profiles/tiny.yaml   (CI: seconds per rule)
+#   --configfile profiles/paper.yaml  (the papers' iteration counts and sizes; GPU or cluster)
+
+seed: 20260101      # seeds every built-in data generator (each item gets its own stream)
+device: cpu         # torch device of the training rules (cpu or cuda)
+
+data:
+  # Real recordings replace built-in sessions by name, e.g.
+  #   nwb: {C_co_1: /data/000128/sub-Jenkins/sub-Jenkins_ses-full_desc-train_behavior+ecephys.nwb}
+  nwb: {}
+  # Further sessions of your own: name -> {path, task, subject}
+  extra_sessions: {}
+  betas: null       # tidy beta table (TSV/CSV: subject, run, condition, fir_bin, roi, beta)
+  lift: null        # tidy lift kinematics (TSV/CSV: see README)
+
+synth:
+  latent:
+    rotation_hz: [1.5, 3.0]
+    decay_per_s: 2.0
+    prep_tau_s: 0.1
+    lead_s: 0.1
+    prep_radius: 1.0
+    cis_amplitude: 0.5
+  population:
+    median_rate_hz: 8.0
+    rate_log_sd: 0.6
+    loading_scale: 0.6
+    low_rate_fraction: 0.1
+    low_rate_hz: 0.3
+  sessions:
+    # P1 §2.3.1: CO 5 sessions of monkey C (60.0 +- 11.8 units, 118 +- 17 trials) and 5 of
+    # monkey M (40.8 +- 8.5 units, 210 +- 5 trials); RTT 61 units, 140 trials; DR 118 units,
+    # 739 trials.
+    co:
+      C: {n_sessions: 5, units_mean: 60.0, units_sd: 11.8, trials_mean: 118, trials_sd: 17}
+      M: {n_sessions: 5, units_mean: 40.8, units_sd: 8.5, trials_mean: 210, trials_sd: 5}
+    rtt:
+      I: {n_sessions: 1, units_mean: 61, units_sd: 0, trials_mean: 140, trials_sd: 0}
+    dr:
+      C: {n_sessions: 1, units_mean: 118, units_sd: 0, trials_mean: 739, trials_sd: 0}
+    cycling:
+      D: {n_sessions: 1, units_mean: 90, units_sd: 0, trials_mean: 160, trials_sd: 0}
+  layouts:
+    co:
+      n_targets: 8
+      radius_mm: 80.0
+      reach_s: 0.4
+      pre_s: 0.5
+      delay_s: [0.3, 0.6]
+      reaction_s: [0.25, 0.35]
+      post_s: 0.8
+    rtt:
+      workspace_mm: 240.0
+      target_distance_mm: [50.0, 150.0]
+      reaches_per_trial: [2, 3, 4, 5]
+      reaches_probability: [0.15, 0.25, 0.4, 0.2]
+      reach_s: 0.4
+      pre_s: 0.5
+      reaction_s: [0.2, 0.3]
+      post_s: 0.5
+    dr:
+      n_directions: 8
+      separations_deg: [90.0, -90.0]
+      radius_mm: 60.0
+      reach_s: 0.4
+      pause_s: [0.1, 0.2]
+      pre_s: 1.0
+      delay_s: [0.3, 0.6]
+      reaction_s: [0.25, 0.35]
+      post_s: 1.2
+    cycling:
+      speeds_hz: [0.5, 0.8, 1.1, 1.4, 1.7, 2.0, 2.3, 2.6]
+      radius_mm: 40.0
+      cycle_duration_s: 2.0
+      pre_s: 0.6
+      reaction_s: [0.0, 0.05]
+      post_s: 0.5
+      n_muscles: 6
+  subjects:
+    # P3: 16 subjects, 6 scanned runs of 40 trials
+    n_subjects: 16
+    n_runs: 6
+    jump_deg: [8.0, 30.0]
+    decay_trials: [0.5, 1.5]
+    baseline_deg: [1.0, 2.5]
+  betas:
+    n_structures: 62      # Juelich atlas: 62 bilateral structures, 124 left/right labels
+    n_fir_bins: 17
+    fir_bin_s: 0.4
+    lift_bin: 3
+    reach_before_lift_s: 1.2
+    lift_amplitude: 1.0
+    reach_amplitude: 0.5
+    subject_sd: 0.2
+    noise_sd: 0.3
+    rotation_effect: 1.0
+  lift:
+    trials_per_run: 40
+    rate_hz: 150.0
+    trial_duration_s: 3.0
+    lift_onset_s: [0.8, 1.2]
+    lift_height_mm: 50.0
+    no_lift_fraction: 0.01
+
+preprocess:
+  # P1 §2.3.1. Rates are counts / bin width (Hz) before the sqrt; the soft-normalisation
+  # offset is in the same units.
+  co:
+    bin_ms: 30
+    align_event: move_onset_time
+    condition_column: trial_type
+    window_ms: [-500, 500]
+    smooth_sigma_ms: 50
+    sqrt: true
+    min_rate_hz: 1.0
+    resample_ms: 10
+    average: true
+    n_reaches: null
+    soft_norm_offset_hz: 5.0
+    mean_centre: true
+    only_successful: true
+    behavior: [hand_pos, hand_vel]
+  rtt:
+    bin_ms: 10
+    align_event: start_time
+    condition_column: trial_type
+    window_ms: [0, null]   # crop every four-reach trial to the shortest one
+    smooth_sigma_ms: 50
+    sqrt: true
+    min_rate_hz: 1.0
+    resample_ms: null
+    average: false
+    n_reaches: 4
+    soft_norm_offset_hz: 5.0
+    mean_centre: true
+    only_successful: true
+    behavior: [hand_pos, hand_vel]
+  dr:
+    bin_ms: 10
+    align_event: move_onset_time
+    condition_column: trial_type
+    window_ms: [-1300, 1000]
+    smooth_sigma_ms: 50
+    sqrt: true
+    min_rate_hz: 1.0
+    resample_ms: null
+    average: true
+    n_reaches: null
+    soft_norm_offset_hz: 5.0
+    mean_centre: true
+    only_successful: true
+    behavior: [hand_pos, hand_vel]
+  cycling:
+    # P2 §3.1.1: Gaussian filtering (20 ms SD), trial average per speed
+    bin_ms: 10
+    align_event: move_onset_time
+    condition_column: trial_type
+    window_ms: [0, 2000]
+    smooth_sigma_ms: 20
+    sqrt: false
+    min_rate_hz: 1.0
+    resample_ms: null
+    average: true
+    n_reaches: null
+    soft_norm_offset_hz: null
+    mean_centre: false
+    only_successful: true
+    behavior: [hand_pos, hand_vel, emg]
+
+lift_filter:
+  rate_hz: 150.0    # sampling rate of the lift kinematics
+  order: 4
+  cutoff_hz: 5.0
+
+figures:
+  pca_trajectories:
+    n_components: 2

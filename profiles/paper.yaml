@@ -1,0 +1,23 @@
+# The papers' values. Built-in data sizes already match the papers in config.yaml; this overlay
+# holds the paper-scale iteration counts and sizes of the training and analysis stages, and is
+# run on a GPU (device: cuda) or a cluster (workflow/profiles/slurm).
+device: cuda
+synth:
+  subjects:
+    n_subjects: 16
+    n_runs: 6
+  betas:
+    n_structures: 62
+  lift:
+    trials_per_run: 40
+preprocess:
+  co: {bin_ms: 30, window_ms: [-500, 500], smooth_sigma_ms: 50, min_rate_hz: 1.0, resample_ms: 10,
+       soft_norm_offset_hz: 5.0}
+  rtt: {bin_ms: 10, smooth_sigma_ms: 50, min_rate_hz: 1.0, n_reaches: 4, soft_norm_offset_hz: 5.0}
+  dr: {bin_ms: 10, window_ms: [-1300, 1000], smooth_sigma_ms: 50, min_rate_hz: 1.0,
+       soft_norm_offset_hz: 5.0}
+  cycling: {bin_ms: 10, smooth_sigma_ms: 20}
+lift_filter:
+  rate_hz: 150.0
+  order: 4
+  cutoff_hz: 5.0

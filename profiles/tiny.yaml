@@ -1,0 +1,19 @@
+# CI profile: the real workflow on very small built-in data (seconds per rule).
+synth:
+  sessions:
+    co:
+      C: {n_sessions: 2, units_mean: 24, units_sd: 2, trials_mean: 40, trials_sd: 2}
+      M: {n_sessions: 2, units_mean: 20, units_sd: 2, trials_mean: 40, trials_sd: 2}
+    rtt:
+      I: {n_sessions: 1, units_mean: 20, units_sd: 0, trials_mean: 30, trials_sd: 0}
+    dr:
+      C: {n_sessions: 1, units_mean: 24, units_sd: 0, trials_mean: 48, trials_sd: 0}
+    cycling:
+      D: {n_sessions: 1, units_mean: 20, units_sd: 0, trials_mean: 24, trials_sd: 0}
+  subjects:
+    n_subjects: 4
+    n_runs: 2
+  betas:
+    n_structures: 20
+  lift:
+    trials_per_run: 20

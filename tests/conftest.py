@@ -1,0 +1,34 @@
+"""Shared fixtures: small built-in sessions written in the real formats."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="session")
+def config():
+    """The default configuration (config.yaml) as a dict."""
+    return yaml.safe_load((ROOT / "config.yaml").read_text())
+
+
+def task_params(config, task):
+    """Layout + latent + population parameters of a task, as ``simulate_session`` takes them."""
+    synth = config["synth"]
+    return dict(synth["layouts"][task], latent=synth["latent"], population=synth["population"])
+
+
+@pytest.fixture(scope="session")
+def co_session(config):
+    from motorloop.synth.sessions import simulate_session
+
+    return simulate_session("C_co_1", "co", "C", 80, 40, task_params(config, "co"), seed=7)
+
+
+@pytest.fixture(scope="session")
+def co_nwb(co_session, tmp_path_factory):
+    from motorloop.synth.nwb import write_session_nwb
+
+    return write_session_nwb(co_session, tmp_path_factory.mktemp("nwb") / "C_co_1.nwb", seed=7)

@@ -1,0 +1,63 @@
+import numpy as np
+import pytest
+import xarray as xr
+
+from motorloop.io.artifacts import (
+    PROVENANCE_ATTRS,
+    ArtifactError,
+    content_equal,
+    provenance,
+    read_artifact,
+    write_artifact,
+)
+
+
+def _rates():
+    return xr.Dataset({"rates": (("condition", "time", "unit"), np.arange(24.0).reshape(2, 3, 4))},
+                      coords={"time": [0.0, 0.01, 0.02]})
+
+
+def test_written_artifact_carries_provenance_and_reads_back(tmp_path):
+    attrs = provenance("preprocess_session", {"bin_ms": 30}, code_version="abc")
+    path = write_artifact(_rates(), tmp_path / "a.nc", attrs)
+    ds = read_artifact(path, dims={"rates": ("condition", "time", "unit")})
+    assert set(PROVENANCE_ATTRS) <= set(ds.attrs)
+    assert ds.attrs["code_version"] == "abc"
+    np.testing.assert_array_equal(ds["rates"].values, _rates()["rates"].values)
+
+
+def test_params_hash_ignores_key_order():
+    assert provenance("r", {"a": 1, "b": 2})["params_sha256"] == \
+        provenance("r", {"b": 2, "a": 1})["params_sha256"]
+
+
+def test_failed_write_leaves_no_file(tmp_path):
+    bad = xr.Dataset({"x": ("a", np.array([object()], dtype=object))})
+    with pytest.raises(Exception):
+        write_artifact(bad, tmp_path / "b.nc", provenance("r"))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_reading_checks_dims_and_names_the_variable(tmp_path):
+    path = write_artifact(_rates(), tmp_path / "a.nc", provenance("r"))
+    with pytest.raises(ArtifactError, match=r"variable rates: dims"):
+        read_artifact(path, dims={"rates": ("time", "condition", "unit")})
+    with pytest.raises(ArtifactError, match=r"variable spikes: missing"):
+        read_artifact(path, dims={"spikes": ("unit",)})
+
+
+def test_reading_a_plain_netcdf_without_provenance_is_an_error(tmp_path):
+    _rates().to_netcdf(tmp_path / "plain.nc", engine="h5netcdf")
+    with pytest.raises(ArtifactError, match="attribute motorloop_version: missing"):
+        read_artifact(tmp_path / "plain.nc")
+
+
+def test_content_equality_ignores_the_creation_time_only(tmp_path):
+    a = write_artifact(_rates(), tmp_path / "a.nc", provenance("r") | {"created_utc": "t1"})
+    b = write_artifact(_rates(), tmp_path / "b.nc", provenance("r") | {"created_utc": "t2"})
+    assert content_equal(read_artifact(a), read_artifact(b))
+    changed = _rates()
+    changed["rates"][0, 0, 0] = 1e-9
+    c = write_artifact(changed, tmp_path / "c.nc", provenance("r"))
+    assert not content_equal(read_artifact(a), read_artifact(c))
+    assert content_equal(read_artifact(a), read_artifact(c), atol=1e-6)

@@ -1,0 +1,80 @@
+"""The built-in generator's ground truth is recoverable from the preprocessed data."""
+
+import numpy as np
+import pytest
+import yaml
+
+from motorloop.io.nwb import read_nwb_session
+from motorloop.preprocess.spikes import PreprocessOptions, preprocess_session
+from tests.conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def co_rates(co_nwb, config):
+    options = PreprocessOptions.from_config(config["preprocess"]["co"])
+    return preprocess_session(read_nwb_session(co_nwb), options)
+
+
+def test_preprocessing_finds_the_generated_conditions(co_rates, co_session):
+    assert co_rates.sizes["condition"] == co_session.truth["n_conditions"] == 8
+    assert co_rates["n_trials"].sum() == len(co_session.trials)
+
+
+def test_the_one_hz_rule_drops_exactly_the_generated_silent_units(co_rates, co_session):
+    assert co_rates.attrs["n_units_dropped"] == co_session.truth["n_low_rate_units"] > 0
+
+
+def test_output_is_mean_centred_on_a_10ms_grid(co_rates):
+    x = co_rates["rates"].values.reshape(-1, co_rates.sizes["unit"])
+    np.testing.assert_allclose(x.mean(axis=0), 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.diff(co_rates["time"].values), 0.01)
+    assert co_rates["time"].values[0] == pytest.approx(-0.495)
+    assert co_rates.sizes["time"] == 100
+
+
+def test_top_pcs_rotate_at_the_generated_frequency(co_rates, co_session):
+    # Linear dynamics fitted by least squares in the top-2 PC plane during the rotation epoch
+    # must have complex eigenvalues at the slow plane's frequency (1.5 Hz).
+    x = co_rates["rates"]
+    window = x.sel(time=slice(-0.05, 0.35)).values
+    flat = window.reshape(-1, window.shape[-1])
+    _, _, vt = np.linalg.svd(flat - flat.mean(0), full_matrices=False)
+    z = (window - flat.mean(0)) @ vt[:4].T
+    dt = 0.01
+    dz = np.diff(z, axis=1) / dt
+    zc = (z[:, 1:] + z[:, :-1]) / 2
+    m, *_ = np.linalg.lstsq(zc.reshape(-1, 4), dz.reshape(-1, 4), rcond=None)
+    freqs = np.sort(np.abs(np.linalg.eigvals(m.T).imag) / (2 * np.pi))
+    slow = co_session.truth["rotation_hz"][0]
+    assert np.min(np.abs(freqs - slow)) < 0.35 * slow
+
+
+def test_the_same_seed_gives_the_same_session(config):
+    from motorloop.synth.sessions import simulate_session
+    from tests.conftest import task_params
+
+    a = simulate_session("x", "dr", "C", 20, 15, task_params(config, "dr"), seed=3)
+    b = simulate_session("x", "dr", "C", 20, 15, task_params(config, "dr"), seed=3)
+    for sa, sb in zip(a.spike_times, b.spike_times):
+        np.testing.assert_array_equal(sa, sb)
+    assert a.trials.drop(columns="target_pos").equals(b.trials.drop(columns="target_pos"))
+
+
+@pytest.mark.parametrize("task", ["rtt", "dr", "cycling"])
+def test_every_task_preprocesses_with_its_config(task, config, tmp_path):
+    from motorloop.synth.nwb import write_session_nwb
+    from motorloop.synth.sessions import simulate_session
+    from tests.conftest import task_params
+
+    session = simulate_session(f"s_{task}", task, "X", 40, 20, task_params(config, task), seed=5)
+    path = write_session_nwb(session, tmp_path / f"{task}.nwb", seed=5)
+    out = preprocess_session(read_nwb_session(path),
+                             PreprocessOptions.from_config(config["preprocess"][task]))
+    assert out["rates"].dims == ("condition", "time", "unit")
+    assert np.isfinite(out["rates"].values).all()
+    if task == "rtt":
+        n_four = int((session.trials["target_pos"].map(len) == 4).sum())
+        assert out.sizes["condition"] == n_four
+    if task == "cycling":
+        assert out.sizes["condition"] == len(config["synth"]["layouts"]["cycling"]["speeds_hz"])
+        assert "emg" in out

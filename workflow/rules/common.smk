@@ -1,0 +1,87 @@
+# Config validation, derived constants and input functions shared by every rule file.
+import hashlib
+from pathlib import Path
+
+import yaml
+from snakemake.utils import validate
+
+
+def _typed(value):
+    """Snakemake reads nested ``--config`` values with YAML's BaseLoader, as strings
+    (``--config 'preprocess={co: {bin_ms: 20}}'`` gives ``"20"``); read them as YAML does."""
+    if isinstance(value, dict):
+        return {key: _typed(item) for key, item in value.items()}
+    if isinstance(value, list):
+        return [_typed(item) for item in value]
+    if isinstance(value, str):
+        parsed = yaml.safe_load(value) if value.strip() else value
+        return parsed if isinstance(parsed, (int, float, bool, type(None), list, dict)) else value
+    return value
+
+
+config.update(_typed(dict(config)))
+validate(config, schema="../schemas/config.schema.yaml", set_default=True)
+
+SRC = Path(workflow.basedir) / "src" / "motorloop"
+RUN_STEP = "../scripts/run_step.py"
+TASKS = ("co", "rtt", "dr", "cycling")
+
+
+def code_version(*modules):
+    """Hash of the package modules a rule uses: editing one reruns exactly those rules."""
+    digest = hashlib.sha256()
+    for module in ("steps.py", "errors.py", "io/artifacts.py", *modules):
+        digest.update((SRC / module).read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def _builtin_sessions():
+    sessions = {}
+    for task, subjects in config["synth"]["sessions"].items():
+        for subject, counts in subjects.items():
+            for index in range(1, counts["n_sessions"] + 1):
+                name = f"{subject}_{task}" if counts["n_sessions"] == 1 else f"{subject}_{task}_{index}"
+                sessions[name] = dict(task=task, subject=subject, counts=counts, path=None)
+    return sessions
+
+
+def _sessions():
+    sessions = _builtin_sessions()
+    for name, path in config["data"]["nwb"].items():
+        if name not in sessions:
+            raise ValueError(
+                f"config data.nwb: unknown session {name!r} (built-in sessions: "
+                f"{', '.join(sessions)}); add new sessions under data.extra_sessions"
+            )
+        sessions[name]["path"] = path
+    for name, spec in config["data"]["extra_sessions"].items():
+        sessions[name] = dict(task=spec["task"], subject=spec["subject"], counts=None,
+                              path=spec["path"])
+    return sessions
+
+
+SESSIONS = _sessions()
+
+
+wildcard_constraints:
+    session="|".join(SESSIONS) if SESSIONS else "^$",
+
+
+def sessions_of(task, subject=None):
+    return [name for name, s in SESSIONS.items()
+            if s["task"] == task and (subject is None or s["subject"] == subject)]
+
+
+def get_nwb(wildcards):
+    """The session's NWB file: the user's recording, or the built-in one."""
+    path = SESSIONS[wildcards.session]["path"]
+    return path if path else f"results/data/nwb/{wildcards.session}.nwb"
+
+
+def get_table(kind):
+    """A user table from config.data, or the built-in one."""
+    return config["data"][kind] or f"results/data/{kind}.tsv"
+
+
+def neural_artifacts():
+    return expand("results/neural/sessions/{session}.nc", session=SESSIONS)

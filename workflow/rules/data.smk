@@ -1,0 +1,78 @@
+# Built-in data in the formats real users have, and their ingestion into validated artifacts.
+
+
+rule synthesize_nwb:
+    output:
+        "results/data/nwb/{session}.nwb",
+    log:
+        "results/logs/synthesize_nwb/{session}.log",
+    params:
+        session="{session}",
+        spec=lambda wc: dict(
+            SESSIONS[wc.session]["counts"],
+            task=SESSIONS[wc.session]["task"],
+            subject=SESSIONS[wc.session]["subject"],
+            layout=config["synth"]["layouts"][SESSIONS[wc.session]["task"]],
+        ),
+        latent=config["synth"]["latent"],
+        population=config["synth"]["population"],
+        seed=config["seed"],
+        code=code_version("synth/population.py", "synth/sessions.py", "synth/nwb.py",
+                          "tasks/minjerk.py"),
+    script:
+        RUN_STEP
+
+
+rule synthesize_betas:
+    output:
+        "results/data/betas.tsv",
+    log:
+        "results/logs/synthesize_betas/betas.log",
+    params:
+        subjects=config["synth"]["subjects"],
+        betas=config["synth"]["betas"],
+        seed=config["seed"],
+        code=code_version("synth/lift.py", "synth/betas.py", "tasks/minjerk.py"),
+    script:
+        RUN_STEP
+
+
+rule synthesize_lift_kinematics:
+    output:
+        "results/data/lift.tsv",
+    log:
+        "results/logs/synthesize_lift_kinematics/lift.log",
+    params:
+        subjects=config["synth"]["subjects"],
+        lift=config["synth"]["lift"],
+        seed=config["seed"],
+        code=code_version("synth/lift.py", "tasks/minjerk.py"),
+    script:
+        RUN_STEP
+
+
+rule ingest_betas:
+    input:
+        get_table("betas"),
+    output:
+        "results/p3_dtdm/ingested/betas.nc",
+    log:
+        "results/logs/ingest_betas/betas.log",
+    params:
+        code=code_version("io/tables.py"),
+    script:
+        RUN_STEP
+
+
+rule ingest_lift_kinematics:
+    input:
+        get_table("lift"),
+    output:
+        "results/p3_dtdm/ingested/lift_kinematics.nc",
+    log:
+        "results/logs/ingest_lift_kinematics/lift.log",
+    params:
+        filter=config["lift_filter"],
+        code=code_version("io/tables.py", "preprocess/kinematics.py"),
+    script:
+        RUN_STEP

@@ -1,0 +1,236 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: motorloop configuration
+description: >
+  Configuration of the motorloop workflow. config.yaml holds the default run; profiles/tiny.yaml
+  and profiles/paper.yaml overlay it. Unknown keys are errors, so a typo cannot pass silently.
+type: object
+additionalProperties: false
+required: [seed, device, data, synth, preprocess, lift_filter, figures]
+
+$defs:
+  range:
+    type: array
+    items: {type: number}
+    minItems: 2
+    maxItems: 2
+  session_counts:
+    type: object
+    additionalProperties: false
+    description: Sessions of one subject and their unit and trial counts (mean, sd; drawn per session).
+    required: [n_sessions, units_mean, units_sd, trials_mean, trials_sd]
+    properties:
+      n_sessions: {type: integer, minimum: 0, description: number of sessions}
+      units_mean: {type: number, minimum: 10, description: mean number of recorded units}
+      units_sd: {type: number, minimum: 0, description: sd of the unit count across sessions}
+      trials_mean: {type: number, minimum: 1, description: mean number of trials}
+      trials_sd: {type: number, minimum: 0, description: sd of the trial count across sessions}
+  subjects_of_task:
+    type: object
+    description: subject name -> session counts
+    additionalProperties: {$ref: "#/$defs/session_counts"}
+  preprocess_block:
+    type: object
+    additionalProperties: false
+    description: Spike preprocessing of one task (P1 §2.3.1).
+    required: [bin_ms, align_event, condition_column, window_ms]
+    properties:
+      bin_ms: {type: number, exclusiveMinimum: 0, description: spike-count bin width (ms)}
+      align_event: {type: string, description: trial column with the alignment time (s)}
+      condition_column: {type: string, description: trial column with the condition label}
+      window_ms:
+        type: array
+        minItems: 2
+        maxItems: 2
+        items: {type: [number, "null"]}
+        description: window around the event (ms); stop null = crop to the shortest trial (RTT)
+      smooth_sigma_ms: {type: number, minimum: 0, default: 50, description: Gaussian kernel sd (ms)}
+      sqrt: {type: boolean, default: true, description: square-root transform of the rates}
+      min_rate_hz: {type: number, minimum: 0, default: 1.0, description: drop units under this mean rate}
+      resample_ms: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: cubic-spline resampling step (ms)}
+      average: {type: boolean, default: true, description: trial-average per condition (false keeps trials)}
+      n_reaches: {type: [integer, "null"], minimum: 1, default: null, description: keep trials with exactly this many reaches}
+      soft_norm_offset_hz: {type: [number, "null"], minimum: 0, default: 5.0, description: "soft normalisation f / (range + offset); null = off"}
+      mean_centre: {type: boolean, default: true, description: subtract each unit's mean}
+      only_successful: {type: boolean, default: true, description: exclude trials whose success column is false}
+      behavior:
+        type: array
+        items: {type: string}
+        default: [hand_pos, hand_vel]
+        description: /processing/behavior series averaged like the rates
+
+properties:
+  seed: {type: integer, minimum: 0, description: seeds every built-in data generator}
+  device: {type: string, enum: [cpu, cuda], default: cpu, description: torch device of training rules}
+  data:
+    type: object
+    additionalProperties: false
+    description: Where the raw data come from; empty/null means the built-in generators.
+    properties:
+      nwb:
+        type: object
+        default: {}
+        description: session name -> NWB file replacing that built-in session
+        additionalProperties: {type: string}
+      extra_sessions:
+        type: object
+        default: {}
+        description: "further sessions: name -> {path, task, subject}"
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [path, task, subject]
+          properties:
+            path: {type: string}
+            task: {type: string, enum: [co, rtt, dr, cycling]}
+            subject: {type: string}
+      betas: {type: [string, "null"], default: null, description: tidy beta table (TSV/CSV)}
+      lift: {type: [string, "null"], default: null, description: tidy lift kinematics table (TSV/CSV)}
+  synth:
+    type: object
+    additionalProperties: false
+    description: Built-in data generators (ground truth known).
+    properties:
+      latent:
+        type: object
+        additionalProperties: false
+        description: latent dynamics of the synthetic populations
+        properties:
+          rotation_hz: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, description: rotation frequency of each latent plane}
+          decay_per_s: {type: number, minimum: 0}
+          prep_tau_s: {type: number, exclusiveMinimum: 0}
+          lead_s: {type: number, minimum: 0}
+          prep_radius: {type: number, exclusiveMinimum: 0}
+          cis_amplitude: {type: number, minimum: 0}
+      population:
+        type: object
+        additionalProperties: false
+        description: unit rates and tuning
+        properties:
+          median_rate_hz: {type: number, exclusiveMinimum: 0}
+          rate_log_sd: {type: number, minimum: 0}
+          loading_scale: {type: number, minimum: 0}
+          low_rate_fraction: {type: number, minimum: 0, maximum: 1}
+          low_rate_hz: {type: number, minimum: 0}
+      sessions:
+        type: object
+        additionalProperties: false
+        description: task -> subject -> session counts
+        properties:
+          co: {$ref: "#/$defs/subjects_of_task"}
+          rtt: {$ref: "#/$defs/subjects_of_task"}
+          dr: {$ref: "#/$defs/subjects_of_task"}
+          cycling: {$ref: "#/$defs/subjects_of_task"}
+      layouts:
+        type: object
+        additionalProperties: false
+        description: trial layout of each task
+        properties:
+          co:
+            type: object
+            additionalProperties: false
+            properties:
+              n_targets: {type: integer, minimum: 1}
+              radius_mm: {type: number, exclusiveMinimum: 0}
+              reach_s: {type: number, exclusiveMinimum: 0}
+              pre_s: {type: number, minimum: 0}
+              delay_s: {$ref: "#/$defs/range"}
+              reaction_s: {$ref: "#/$defs/range"}
+              post_s: {type: number, minimum: 0}
+          rtt:
+            type: object
+            additionalProperties: false
+            properties:
+              workspace_mm: {type: number, exclusiveMinimum: 0}
+              target_distance_mm: {$ref: "#/$defs/range"}
+              reaches_per_trial: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
+              reaches_probability: {type: array, items: {type: number, minimum: 0}, minItems: 1}
+              reach_s: {type: number, exclusiveMinimum: 0}
+              pre_s: {type: number, minimum: 0}
+              reaction_s: {$ref: "#/$defs/range"}
+              post_s: {type: number, minimum: 0}
+          dr:
+            type: object
+            additionalProperties: false
+            properties:
+              n_directions: {type: integer, minimum: 1}
+              separations_deg: {type: array, items: {type: number}, minItems: 1}
+              radius_mm: {type: number, exclusiveMinimum: 0}
+              reach_s: {type: number, exclusiveMinimum: 0}
+              pause_s: {$ref: "#/$defs/range"}
+              pre_s: {type: number, minimum: 0}
+              delay_s: {$ref: "#/$defs/range"}
+              reaction_s: {$ref: "#/$defs/range"}
+              post_s: {type: number, minimum: 0}
+          cycling:
+            type: object
+            additionalProperties: false
+            properties:
+              speeds_hz: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1}
+              radius_mm: {type: number, exclusiveMinimum: 0}
+              cycle_duration_s: {type: number, exclusiveMinimum: 0}
+              pre_s: {type: number, minimum: 0}
+              reaction_s: {$ref: "#/$defs/range"}
+              post_s: {type: number, minimum: 0}
+              n_muscles: {type: integer, minimum: 1}
+      subjects:
+        type: object
+        additionalProperties: false
+        description: P3 subjects and their ground-truth adaptation
+        properties:
+          n_subjects: {type: integer, minimum: 1}
+          n_runs: {type: integer, minimum: 1}
+          jump_deg: {$ref: "#/$defs/range"}
+          decay_trials: {$ref: "#/$defs/range"}
+          baseline_deg: {$ref: "#/$defs/range"}
+      betas:
+        type: object
+        additionalProperties: false
+        description: synthetic FIR betas
+        properties:
+          n_structures: {type: integer, minimum: 1, maximum: 62}
+          n_fir_bins: {type: integer, minimum: 1}
+          fir_bin_s: {type: number, exclusiveMinimum: 0}
+          lift_bin: {type: integer, minimum: 0}
+          reach_before_lift_s: {type: number, minimum: 0}
+          lift_amplitude: {type: number}
+          reach_amplitude: {type: number}
+          subject_sd: {type: number, minimum: 0}
+          noise_sd: {type: number, minimum: 0}
+          rotation_effect: {type: number}
+      lift:
+        type: object
+        additionalProperties: false
+        description: synthetic lift kinematics
+        properties:
+          trials_per_run: {type: integer, minimum: 1}
+          rate_hz: {type: number, exclusiveMinimum: 0}
+          trial_duration_s: {type: number, exclusiveMinimum: 0}
+          lift_onset_s: {$ref: "#/$defs/range"}
+          lift_height_mm: {type: number, exclusiveMinimum: 0}
+          no_lift_fraction: {type: number, minimum: 0, maximum: 1}
+  preprocess:
+    type: object
+    additionalProperties: false
+    description: spike preprocessing per task
+    properties:
+      co: {$ref: "#/$defs/preprocess_block"}
+      rtt: {$ref: "#/$defs/preprocess_block"}
+      dr: {$ref: "#/$defs/preprocess_block"}
+      cycling: {$ref: "#/$defs/preprocess_block"}
+  lift_filter:
+    type: object
+    additionalProperties: false
+    description: Butterworth low-pass of the lift kinematics (P3 §2.4)
+    properties:
+      rate_hz: {type: number, exclusiveMinimum: 0, default: 150.0, description: sampling rate of the kinematics (Hz)}
+      order: {type: integer, minimum: 1, default: 4}
+      cutoff_hz: {type: number, exclusiveMinimum: 0, default: 5.0}
+  figures:
+    type: object
+    additionalProperties: false
+    properties:
+      pca_trajectories:
+        type: object
+        additionalProperties: false
+        properties:
+          n_components: {type: integer, minimum: 2, default: 2}
