@@ -1,0 +1,227 @@
+"""Input coercion and boundary checks shared by the population analyses.
+
+Every public analysis accepts neural data as an ``xarray.DataArray`` with the dims
+``("condition", "time", "unit")`` (any order; it is transposed by name) or as a plain numpy
+array shaped ``(condition, time, unit)``, which gets default coordinates. The helpers here turn
+either into a float64 DataArray in the canonical order, or raise ``ValueError`` naming the
+argument.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from numbers import Integral, Real
+
+import numpy as np
+import xarray as xr
+
+NEURAL_DIMS = ("condition", "time", "unit")
+DEFAULT_TIME_UNITS = "bin"
+
+
+def as_neural_data(data: xr.DataArray | np.ndarray, name: str) -> xr.DataArray:
+    """Return ``data`` as a finite float64 DataArray with dims ``("condition", "time", "unit")``.
+
+    Parameters
+    ----------
+    data : xarray.DataArray or numpy.ndarray
+        Neural data. A DataArray must have exactly the dims ``condition``, ``time`` and ``unit``;
+        a numpy array must be 3-D, read as ``(condition, time, unit)``.
+    name : str
+        Argument name used in error messages.
+
+    Returns
+    -------
+    xarray.DataArray
+        Float64 data in the canonical dim order with ``condition``, ``time`` and ``unit``
+        coordinates (defaults: integer labels and ``time`` in bins, ``attrs["units"] == "bin"``).
+    """
+    if isinstance(data, xr.DataArray):
+        if set(data.dims) != set(NEURAL_DIMS) or data.ndim != 3:
+            raise ValueError(
+                f"{name}: expected a DataArray with dims {NEURAL_DIMS}, got dims {data.dims}"
+            )
+        array = data.transpose(*NEURAL_DIMS)
+    else:
+        values = np.asarray(data)
+        if values.ndim != 3:
+            raise ValueError(
+                f"{name}: expected a 3-D array shaped (condition, time, unit), "
+                f"got shape {values.shape}"
+            )
+        array = xr.DataArray(values, dims=NEURAL_DIMS)
+    _check_numeric(array.values, name)
+    if 0 in array.shape:
+        raise ValueError(f"{name}: expected non-empty data, got shape {dict(array.sizes)}")
+    array = array.astype(np.float64)
+    check_finite(array.values, name)
+    return _with_default_coords(array)
+
+
+def _check_numeric(values: np.ndarray, name: str) -> None:
+    if values.dtype == bool or not np.issubdtype(values.dtype, np.number):
+        raise ValueError(f"{name}: expected real numbers, got dtype {values.dtype}")
+    if np.issubdtype(values.dtype, np.complexfloating):
+        raise ValueError(f"{name}: expected real numbers, got complex dtype {values.dtype}")
+
+
+def _with_default_coords(array: xr.DataArray) -> xr.DataArray:
+    defaults = {}
+    for dim in ("condition", "unit"):
+        if dim not in array.coords:
+            defaults[dim] = np.arange(array.sizes[dim])
+    if "time" not in array.coords:
+        defaults["time"] = xr.DataArray(
+            np.arange(array.sizes["time"], dtype=np.float64),
+            dims="time",
+            attrs={"units": DEFAULT_TIME_UNITS},
+        )
+    return array.assign_coords(defaults) if defaults else array
+
+
+def check_finite(values: np.ndarray, name: str) -> None:
+    """Raise ``ValueError`` if ``values`` holds NaN or infinite entries."""
+    if not np.all(np.isfinite(values)):
+        n_bad = int(np.size(values) - np.count_nonzero(np.isfinite(values)))
+        raise ValueError(f"{name}: expected finite values, found {n_bad} NaN or infinite entries")
+
+
+def as_matrix(data: np.ndarray, name: str, min_rows: int = 2) -> np.ndarray:
+    """Return ``data`` as a finite float64 2-D matrix (samples x features) with enough rows."""
+    values = np.asarray(data)
+    if values.ndim != 2:
+        raise ValueError(f"{name}: expected a 2-D array (samples, features), got {values.shape}")
+    _check_numeric(values, name)
+    if values.shape[1] == 0:
+        raise ValueError(f"{name}: expected at least one feature column, got shape {values.shape}")
+    if values.shape[0] < min_rows:
+        raise ValueError(
+            f"{name}: expected at least {min_rows} samples (rows), got {values.shape[0]}"
+        )
+    values = values.astype(np.float64)
+    check_finite(values, name)
+    return values
+
+
+def check_rank(matrix: np.ndarray, minimum: int, name: str) -> None:
+    """Raise ``ValueError`` unless the centred ``(samples, features)`` matrix has rank >= minimum."""
+    rank = int(np.linalg.matrix_rank(matrix - matrix.mean(axis=0)))
+    if rank < minimum:
+        raise ValueError(
+            f"{name}: expected activity spanning at least {minimum} dimensions, got rank {rank}"
+        )
+
+
+def stack_samples(data: xr.DataArray) -> np.ndarray:
+    """Return neural data as a ``(condition * time, unit)`` matrix, conditions outermost."""
+    n_condition, n_time, n_unit = data.shape
+    return data.values.reshape(n_condition * n_time, n_unit)
+
+
+def check_integer(value: object, name: str, minimum: int) -> int:
+    """Return ``value`` as an int; raise ``ValueError`` unless it is an integer >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
+        raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def check_bool(value: object, name: str) -> bool:
+    """Return ``value`` as a bool, or raise ``ValueError`` unless it is ``True`` or ``False``."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ValueError(f"{name}: expected True or False, got {value!r}")
+    return bool(value)
+
+
+def check_real(value: object, name: str) -> float:
+    """Return ``value`` as a float, or raise ``ValueError`` unless it is a finite real number."""
+    if isinstance(value, bool) or not isinstance(value, Real) or not np.isfinite(value):
+        raise ValueError(f"{name}: expected a finite real number, got {value!r}")
+    return float(value)
+
+
+def check_positive_real(value: object, name: str, allow_zero: bool = False) -> float:
+    """Return ``value`` as a float, or raise ``ValueError`` unless it is finite and positive."""
+    value = check_real(value, name)
+    if value < 0 or (value == 0 and not allow_zero):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise ValueError(f"{name}: expected a number {bound}, got {value!r}")
+    return float(value)
+
+
+def check_choice(value: object, choices: Iterable[str], name: str) -> str:
+    """Return ``value`` if it is one of ``choices``, else raise ``ValueError`` listing them."""
+    options = tuple(choices)
+    if value not in options:
+        raise ValueError(f"{name}: expected one of {options}, got {value!r}")
+    return str(value)
+
+
+def check_at_least(count: int, minimum: int, what: str, name: str) -> None:
+    """Raise ``ValueError`` when ``count`` of ``what`` in ``name`` is below ``minimum``."""
+    if count < minimum:
+        raise ValueError(f"{name}: expected at least {minimum} {what}, got {count}")
+
+
+def check_same_samples(a: xr.DataArray, b: xr.DataArray, name_a: str, name_b: str) -> None:
+    """Raise ``ValueError`` unless ``a`` and ``b`` have equal condition and time sizes.
+
+    Conditions and times are paired by position, so recorded and model data may carry different
+    labels (a model's time axis often starts at 0 where a recording is aligned to an event).
+    """
+    for dim in ("condition", "time"):
+        if a.sizes[dim] != b.sizes[dim]:
+            raise ValueError(
+                f"{name_b}: expected as many {dim} entries as {name_a} "
+                f"({a.sizes[dim]}), got {b.sizes[dim]}"
+            )
+
+
+def uniform_time_step(data: xr.DataArray, name: str) -> float:
+    """Return the constant spacing of ``data``'s time coordinate, or raise ``ValueError``."""
+    times = np.asarray(data["time"].values, dtype=np.float64)
+    if times.size < 2:
+        raise ValueError(f"{name}: expected at least 2 time points, got {times.size}")
+    steps = np.diff(times)
+    step = float(steps[0])
+    if step <= 0 or not np.allclose(steps, step, rtol=1e-6, atol=0.0):
+        raise ValueError(f"{name}: expected an increasing, evenly spaced time coordinate")
+    return step
+
+
+def time_units(data: xr.DataArray) -> str:
+    """Return the units of ``data``'s time coordinate (``"bin"`` when none are recorded)."""
+    return str(data["time"].attrs.get("units", DEFAULT_TIME_UNITS))
+
+
+def r2_per_column(actual: np.ndarray, predicted: np.ndarray) -> tuple[np.ndarray, float]:
+    """Coefficient of determination per column and variance-weighted over columns.
+
+    Columns without variance get NaN and weight zero, as in scikit-learn's
+    ``r2_score(multioutput="variance_weighted")``.
+
+    Parameters
+    ----------
+    actual, predicted : numpy.ndarray
+        Matrices shaped ``(samples, columns)``.
+
+    Returns
+    -------
+    per_column : numpy.ndarray
+        ``1 - SSE_j / SST_j`` for each column ``j`` (NaN where ``SST_j == 0``).
+    weighted : float
+        ``1 - sum_j SSE_j / sum_j SST_j`` over the columns with variance (NaN if none has any).
+    """
+    residual = np.sum((actual - predicted) ** 2, axis=0)
+    total = np.sum((actual - actual.mean(axis=0)) ** 2, axis=0)
+    has_variance = total > 0
+    per_column = np.full(actual.shape[1], np.nan)
+    per_column[has_variance] = 1.0 - residual[has_variance] / total[has_variance]
+    if not np.any(has_variance):
+        return per_column, float("nan")
+    weighted = 1.0 - residual[has_variance].sum() / total[has_variance].sum()
+    return per_column, float(weighted)
+
+
+def labels_from_one(count: int) -> np.ndarray:
+    """Coordinate labels 1..count, as papers number components (PC1, CC1, plane 1, ...)."""
+    return np.arange(1, count + 1)

@@ -1,0 +1,82 @@
+"""The whole workflow on the tiny profile: results contract, rerun semantics, bad input."""
+
+import re
+
+import pytest
+
+from motorloop.io.artifacts import read_artifact
+from tests.workflow.conftest import snakemake
+
+pytestmark = pytest.mark.workflow
+
+SESSIONS = ("C_co_1", "C_co_2", "M_co_1", "M_co_2", "I_rtt", "C_dr", "D_cycling")
+
+
+def _planned_jobs(result) -> dict[str, int]:
+    """Job counts from a dry run's 'Job stats' table."""
+    table = result.stdout.split("Job stats:")[1].split("Reasons:")[0]
+    return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", table, re.M)
+            if m[1] not in ("job", "total")}
+
+
+def test_results_contract(tiny_run):
+    for session in SESSIONS:
+        assert (tiny_run / "results/data/nwb" / f"{session}.nwb").is_file()
+        ds = read_artifact(tiny_run / "results/neural/sessions" / f"{session}.nc",
+                           dims={"rates": ("condition", "time", "unit")})
+        assert ds.attrs["session"] == session
+        assert (tiny_run / "results/logs/preprocess_session" / f"{session}.log").stat().st_size
+    for table in ("betas", "lift"):
+        assert (tiny_run / "results/data" / f"{table}.tsv").is_file()
+    read_artifact(tiny_run / "results/p3_dtdm/ingested/betas.nc",
+                  dims={"beta": ("subject", "run", "condition", "fir_bin", "roi")})
+    read_artifact(tiny_run / "results/p3_dtdm/ingested/lift_kinematics.nc",
+                  dims={"height_mm": ("trial", "sample")})
+    assert (tiny_run / "results/neural/figures/pca_trajectories.png").is_file()
+
+
+def test_a_second_run_has_nothing_to_do(repo_copy, tiny_run):
+    result = snakemake(repo_copy, tiny_run)
+    assert "Nothing to be done" in result.stdout + result.stderr
+
+
+def test_changing_one_preprocessing_parameter_reruns_only_its_downstream(repo_copy, tiny_run):
+    result = snakemake(repo_copy, tiny_run, "-n", "--config", "preprocess={co: {bin_ms: 20}}")
+    assert _planned_jobs(result) == {"preprocess_session": 4, "plot_pca_trajectories": 1,
+                                     "all": 1}
+
+
+def test_editing_a_package_module_reruns_the_rules_that_use_it(repo_copy, tiny_run):
+    module = repo_copy / "src/motorloop/io/tables.py"
+    original = module.read_text()
+    module.write_text(original + "\n# an edit\n")
+    try:
+        result = snakemake(repo_copy, tiny_run, "-n")
+    finally:
+        module.write_text(original)
+    assert _planned_jobs(result) == {"ingest_betas": 1, "ingest_lift_kinematics": 1, "all": 1}
+
+
+def test_a_malformed_nwb_file_fails_its_rule_with_one_clear_line(repo_copy, tmp_path):
+    bad = tmp_path / "garbage.nwb"
+    bad.write_bytes(b"this is not an NWB file")
+    result = snakemake(repo_copy, tmp_path, "results/neural/sessions/C_co_1.nc",
+                       "--config", f"data={{nwb: {{C_co_1: {bad}}}}}", check=False)
+    assert result.returncode != 0
+    log = (tmp_path / "results/logs/preprocess_session/C_co_1.log").read_text()
+    assert f"{bad}: file: not a readable NWB file" in log
+    assert "Traceback" not in log
+    assert not (tmp_path / "results/neural/sessions/C_co_1.nc").exists()
+
+
+@pytest.mark.parametrize("override, message", [
+    ("preprocess={co: {bin_ms: -30}}", "-30 is less than or equal to the minimum of 0"),
+    ("preprocess={co: {bin_size: 30}}", "'bin_size' was unexpected"),
+    ("seed=abc", "'abc' is not of type 'integer'"),
+])
+def test_an_impossible_config_value_stops_before_any_rule(repo_copy, tmp_path, override,
+                                                          message):
+    result = snakemake(repo_copy, tmp_path, "-n", "--config", override, check=False)
+    assert result.returncode != 0
+    assert message in result.stdout + result.stderr
+    assert not (tmp_path / "results").exists()
