@@ -13,6 +13,7 @@ configfile: os.path.join(workflow.basedir, "config.yaml")
 include: "workflow/rules/common.smk"
 include: "workflow/rules/data.smk"
 include: "workflow/rules/neural.smk"
+include: "workflow/rules/analysis.smk"
 include: "workflow/rules/figures.smk"
 
 
@@ -22,4 +23,6 @@ rule all:
         neural_artifacts(),
         "results/p3_dtdm/ingested/betas.nc",
         "results/p3_dtdm/ingested/lift_kinematics.nc",
+        "results/neural/analysis/jpca.csv",
+        "results/neural/tables/monkey_alignment.csv",
         "results/neural/figures/pca_trajectories.png",

@@ -169,6 +169,14 @@ preprocess:
     only_successful: true
     behavior: [hand_pos, hand_vel, emg]
 
+analysis:
+  # P1 §2.3.2-2.3.5
+  jpca: {n_pcs: 12, epoch_ms: [-280, 220], subtract_cross_condition_mean: false}
+  cca: {n_components: 10, epoch_ms: null}
+  # the settings that reproduce the authors' DSA numbers (SPEC.md)
+  dsa: {n_delays: 5, delay_interval: 2, rank: 10, score_method: angular, seed: 0, epoch_ms: null}
+  bootstrap: {n_boot: 10000, confidence_level: 0.95, seed: 0}
+
 lift_filter:
   rate_hz: 150.0    # sampling rate of the lift kinematics
   order: 4

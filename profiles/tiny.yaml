@@ -17,3 +17,6 @@ synth:
     n_structures: 20
   lift:
     trials_per_run: 20
+analysis:
+  bootstrap: {n_boot: 1000}
+  dsa: {rank: 6}

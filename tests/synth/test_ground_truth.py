@@ -78,3 +78,16 @@ def test_every_task_preprocesses_with_its_config(task, config, tmp_path):
     if task == "cycling":
         assert out.sizes["condition"] == len(config["synth"]["layouts"]["cycling"]["speeds_hz"])
         assert "emg" in out
+
+
+def test_spike_times_are_sorted_across_trial_boundaries(config):
+    # at 2 kHz every 1 ms bin holds spikes, so a trial whose last bin reached past its stop
+    # time would interleave its spikes with the next trial's
+    from motorloop.synth.sessions import simulate_session
+    from tests.conftest import task_params
+
+    params = task_params(config, "co")
+    params["population"] = dict(params["population"], median_rate_hz=2000.0, rate_log_sd=0.0)
+    session = simulate_session("x", "co", "M", 30, 3, params, seed=11)
+    for times in session.spike_times:
+        assert np.all(np.diff(times) >= 0)

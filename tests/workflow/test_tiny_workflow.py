@@ -33,6 +33,27 @@ def test_results_contract(tiny_run):
     read_artifact(tiny_run / "results/p3_dtdm/ingested/lift_kinematics.nc",
                   dims={"height_mm": ("trial", "sample")})
     assert (tiny_run / "results/neural/figures/pca_trajectories.png").is_file()
+    for table in ("analysis/jpca", "analysis/cca_pairs", "analysis/dsa_pairs",
+                  "tables/monkey_alignment"):
+        assert (tiny_run / f"results/neural/{table}.csv").is_file()
+        read_artifact(tiny_run / f"results/neural/{table}.nc")
+
+
+def test_monkey_alignment_table_has_both_methods_and_monkeys(tiny_run):
+    import pandas as pd
+
+    table = pd.read_csv(tiny_run / "results/neural/tables/monkey_alignment.csv")
+    assert set(zip(table.method, table.subject)) == {("cca", "C"), ("cca", "M"),
+                                                      ("dsa", "C"), ("dsa", "M")}
+    assert (table.ci_low <= table["mean"]).all() and (table["mean"] <= table.ci_high).all()
+
+
+def test_jpca_of_the_built_in_sessions_finds_the_generated_rotation(tiny_run, config):
+    import pandas as pd
+
+    table = pd.read_csv(tiny_run / "results/neural/analysis/jpca.csv")
+    slow = config["synth"]["latent"]["rotation_hz"][0]
+    assert table.top_plane_hz.between(0.7 * slow, 1.3 * slow).all()
 
 
 def test_a_second_run_has_nothing_to_do(repo_copy, tiny_run):
@@ -43,7 +64,8 @@ def test_a_second_run_has_nothing_to_do(repo_copy, tiny_run):
 def test_changing_one_preprocessing_parameter_reruns_only_its_downstream(repo_copy, tiny_run):
     result = snakemake(repo_copy, tiny_run, "-n", "--config", "preprocess={co: {bin_ms: 20}}")
     assert _planned_jobs(result) == {"preprocess_session": 4, "plot_pca_trajectories": 1,
-                                     "all": 1}
+                                     "jpca_sessions": 1, "compare_session_pairs": 2,
+                                     "tabulate_monkey_alignment": 1, "all": 1}
 
 
 def test_editing_a_package_module_reruns_the_rules_that_use_it(repo_copy, tiny_run):

@@ -5,9 +5,14 @@ description: >
   and profiles/paper.yaml overlay it. Unknown keys are errors, so a typo cannot pass silently.
 type: object
 additionalProperties: false
-required: [seed, device, data, synth, preprocess, lift_filter, figures]
+required: [seed, device, data, synth, preprocess, analysis, lift_filter, figures]
 
 $defs:
+  epoch:
+    description: "[start, stop] in ms around the alignment event; null = the whole window"
+    oneOf:
+      - {type: "null"}
+      - {type: array, items: {type: [number, "null"]}, minItems: 2, maxItems: 2}
   range:
     type: array
     items: {type: number}
@@ -217,6 +222,42 @@ properties:
       rtt: {$ref: "#/$defs/preprocess_block"}
       dr: {$ref: "#/$defs/preprocess_block"}
       cycling: {$ref: "#/$defs/preprocess_block"}
+  analysis:
+    type: object
+    additionalProperties: false
+    description: population analyses (P1 §2.3.2-2.3.5); the same options drive `motorloop compare`
+    properties:
+      jpca:
+        type: object
+        additionalProperties: false
+        properties:
+          n_pcs: {type: integer, minimum: 2, multipleOf: 2, default: 12, description: PCs the dynamics are fitted in (P1 12, P2 4)}
+          epoch_ms: {$ref: "#/$defs/epoch", description: window around the alignment event}
+          subtract_cross_condition_mean: {type: boolean, default: false, description: P1 keeps the mean}
+          soft_normalise: {type: boolean, default: false, description: soft-normalise again before jPCA}
+      cca:
+        type: object
+        additionalProperties: false
+        properties:
+          n_components: {type: integer, minimum: 1, default: 10, description: PCs per dataset before CCA}
+          epoch_ms: {$ref: "#/$defs/epoch"}
+      dsa:
+        type: object
+        additionalProperties: false
+        properties:
+          n_delays: {type: integer, minimum: 1, default: 5}
+          delay_interval: {type: integer, minimum: 1, default: 2}
+          rank: {type: integer, minimum: 1, default: 10}
+          score_method: {type: string, enum: [angular, euclidean], default: angular}
+          seed: {type: integer, minimum: 0, default: 0, description: seed of the alignment's random starts}
+          epoch_ms: {$ref: "#/$defs/epoch"}
+      bootstrap:
+        type: object
+        additionalProperties: false
+        properties:
+          n_boot: {type: integer, minimum: 100, default: 10000, description: bootstrap resamples (P1 10 000)}
+          confidence_level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95}
+          seed: {type: integer, minimum: 0, default: 0}
   lift_filter:
     type: object
     additionalProperties: false

@@ -101,6 +101,16 @@ def write_artifact(ds: xr.Dataset | xr.DataArray, path: str | os.PathLike, attrs
     return path
 
 
+def write_table(ds: xr.Dataset, csv_path: str | os.PathLike, nc_path: str | os.PathLike,
+                attrs: Mapping) -> None:
+    """Write a results table twice: tidy CSV (one row per coordinate combination) and NetCDF."""
+    write_artifact(ds, nc_path, attrs)
+    csv_path = Path(csv_path)
+    tmp = csv_path.with_name(f".{csv_path.name}.tmp")
+    ds.to_dataframe().reset_index().to_csv(tmp, index=False, float_format="%.6g")
+    os.replace(tmp, csv_path)
+
+
 def read_artifact(
     path: str | os.PathLike,
     dims: Mapping[str, Iterable[str]] | None = None,

@@ -220,8 +220,9 @@ def simulate_session(
 
     spikes_per_trial, positions, velocities, emgs = [], [], [], []
     for trial in layout:
-        t = trial.start_time + SPIKE_DT * np.arange(round((trial.stop_time - trial.start_time)
-                                                          / SPIKE_DT))
+        # floor, not round: every spike of a trial must fall before the next trial starts
+        n_samples = int(np.floor((trial.stop_time - trial.start_time) / SPIKE_DT))
+        t = trial.start_time + SPIKE_DT * np.arange(n_samples)
         if trial.cycling is not None:
             c = trial.cycling
             z = dynamics.cycling_latents(t, c["move_time"], c["duration"], c["freq"], c["speed"])

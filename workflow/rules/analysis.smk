@@ -1,0 +1,51 @@
+# Population analyses of the recorded (or built-in) sessions: jPCA, and CCA/DSA between sessions.
+
+
+rule jpca_sessions:
+    input:
+        expand("results/neural/sessions/{session}.nc", session=sessions_of("co")),
+    output:
+        csv="results/neural/analysis/jpca.csv",
+        nc="results/neural/analysis/jpca.nc",
+    log:
+        "results/logs/jpca_sessions/jpca.log",
+    params:
+        options=config["analysis"]["jpca"],
+        code=code_version("compare.py", "analysis/jpca.py", "analysis/pca.py",
+                          "analysis/_validation.py", "preprocess/spikes.py"),
+    script:
+        RUN_STEP
+
+
+rule compare_session_pairs:
+    input:
+        expand("results/neural/sessions/{session}.nc", session=sessions_of("co")),
+    output:
+        csv="results/neural/analysis/{method}_pairs.csv",
+        nc="results/neural/analysis/{method}_pairs.nc",
+    log:
+        "results/logs/compare_session_pairs/{method}.log",
+    wildcard_constraints:
+        method="cca|dsa",
+    params:
+        method="{method}",
+        options=lambda wc: config["analysis"][wc.method],
+        code=lambda wc: code_version("compare.py", f"analysis/{wc.method}.py", "analysis/pca.py",
+                                     "analysis/_validation.py"),
+    script:
+        RUN_STEP
+
+
+rule tabulate_monkey_alignment:
+    input:
+        expand("results/neural/analysis/{method}_pairs.nc", method=["cca", "dsa"]),
+    output:
+        csv="results/neural/tables/monkey_alignment.csv",
+        nc="results/neural/tables/monkey_alignment.nc",
+    log:
+        "results/logs/tabulate_monkey_alignment/monkey_alignment.log",
+    params:
+        bootstrap=config["analysis"]["bootstrap"],
+        code=code_version("stats/bootstrap.py"),
+    script:
+        RUN_STEP
