@@ -17,8 +17,8 @@ from scipy.linalg import block_diag
 
 from motorloop.analysis.dsa import dsa, procrustes_over_vector_fields
 
-SETTINGS = dict(n_delays=5, delay_interval=2, rank=10)
-REFERENCE_OPTIMISER = dict(iters=2000, lr=1e-2, score_method="angular")
+SETTINGS = {"n_delays": 5, "delay_interval": 2, "rank": 10}
+REFERENCE_OPTIMISER = {"iters": 2000, "lr": 1e-2, "score_method": "angular"}
 FREQS = np.array([0.1, 0.18, 0.26, 0.34, 0.42, 0.5])  # rad / 10 ms bin
 
 

@@ -15,8 +15,8 @@ from motorloop.analysis.dsa import (
 )
 
 FREQS = np.array([0.2, 0.35, 0.5, 0.65, 0.8])  # rad / step, one per rotation plane
-REFERENCE = dict(n_delays=5, delay_interval=2, rank=10, iters=2000, lr=1e-2,
-                 score_method="angular")
+REFERENCE = {"n_delays": 5, "delay_interval": 2, "rank": 10, "iters": 2000, "lr": 1e-2,
+             "score_method": "angular"}
 
 
 def _rotation(freqs, decay):
@@ -329,22 +329,22 @@ def test_reaches_a_lower_loss_where_reference_stalls(systems):
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        (dict(x=xr.DataArray(np.zeros((2, 30, 3)), dims=("trial", "time", "unit"))),
+        ({"x": xr.DataArray(np.zeros((2, 30, 3)), dims=("trial", "time", "unit"))},
          "x: expected a DataArray with dims"),
-        (dict(x=np.full((2, 30, 3), np.nan)), "x: expected finite values"),
-        (dict(x=np.zeros((2, 30, 3, 1))), "x: expected a 3-D array"),
-        (dict(y=np.ones((2, 8, 3))), r"y: expected at least 9 time points .* got 8"),
-        (dict(y=np.ones((2, 9, 3))), r"y: expected at least 10 time points .* got 9"),
-        (dict(rank=16), "rank: expected at most the embedding dimension of x, .* = 15, got 16"),
-        (dict(rank=0), "rank: expected an integer >= 1"),
-        (dict(n_delays=2.5), "n_delays: expected an integer >= 1"),
-        (dict(seed=-1), "seed: expected an integer >= 0"),
-        (dict(score_method="wasserstein"), "score_method: expected one of"),
+        ({"x": np.full((2, 30, 3), np.nan)}, "x: expected finite values"),
+        ({"x": np.zeros((2, 30, 3, 1))}, "x: expected a 3-D array"),
+        ({"y": np.ones((2, 8, 3))}, r"y: expected at least 9 time points .* got 8"),
+        ({"y": np.ones((2, 9, 3))}, r"y: expected at least 10 time points .* got 9"),
+        ({"rank": 16}, "rank: expected at most the embedding dimension of x, .* = 15, got 16"),
+        ({"rank": 0}, "rank: expected an integer >= 1"),
+        ({"n_delays": 2.5}, "n_delays: expected an integer >= 1"),
+        ({"seed": -1}, "seed: expected an integer >= 0"),
+        ({"score_method": "wasserstein"}, "score_method: expected one of"),
     ],
 )
 def test_bad_input_raises_value_error(kwargs, match):
     rng = np.random.default_rng(0)
-    args = dict(x=rng.standard_normal((2, 30, 3)), y=rng.standard_normal((2, 30, 3)))
+    args = {"x": rng.standard_normal((2, 30, 3)), "y": rng.standard_normal((2, 30, 3))}
     args.update(kwargs)
 
     with pytest.raises(ValueError, match=match):

@@ -2,11 +2,9 @@
 
 import numpy as np
 import pytest
-import yaml
 
 from motorloop.io.nwb import read_nwb_session
 from motorloop.preprocess.spikes import PreprocessOptions, preprocess_session
-from tests.conftest import ROOT
 
 
 @pytest.fixture(scope="module")

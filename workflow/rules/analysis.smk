@@ -11,8 +11,8 @@ rule jpca_sessions:
         "results/logs/jpca_sessions/jpca.log",
     params:
         options=config["analysis"]["jpca"],
-        code=code_version("compare.py", "analysis/jpca.py", "analysis/pca.py",
-                          "analysis/_validation.py", "preprocess/spikes.py"),
+        code=code_version("steps/neural.py", "compare.py", "analysis/jpca.py",
+                          "analysis/pca.py", "analysis/_validation.py", "preprocess/spikes.py"),
     script:
         RUN_STEP
 
@@ -30,8 +30,8 @@ rule compare_session_pairs:
     params:
         method="{method}",
         options=lambda wc: config["analysis"][wc.method],
-        code=lambda wc: code_version("compare.py", f"analysis/{wc.method}.py", "analysis/pca.py",
-                                     "analysis/_validation.py"),
+        code=lambda wc: code_version("steps/neural.py", "compare.py", f"analysis/{wc.method}.py",
+                                     "analysis/pca.py", "analysis/_validation.py"),
     script:
         RUN_STEP
 
@@ -46,6 +46,6 @@ rule tabulate_monkey_alignment:
         "results/logs/tabulate_monkey_alignment/monkey_alignment.log",
     params:
         bootstrap=config["analysis"]["bootstrap"],
-        code=code_version("stats/bootstrap.py"),
+        code=code_version("steps/neural.py", "stats/bootstrap.py"),
     script:
         RUN_STEP

@@ -30,7 +30,8 @@ TASKS = ("co", "rtt", "dr", "cycling")
 def code_version(*modules):
     """Hash of the package modules a rule uses: editing one reruns exactly those rules."""
     digest = hashlib.sha256()
-    for module in ("steps.py", "errors.py", "io/artifacts.py", *modules):
+    shared = ("steps/__init__.py", "steps/_common.py", "errors.py", "io/artifacts.py")
+    for module in (*shared, *modules):
         digest.update((SRC / module).read_bytes())
     return digest.hexdigest()[:16]
 

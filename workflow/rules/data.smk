@@ -17,8 +17,8 @@ rule synthesize_nwb:
         latent=config["synth"]["latent"],
         population=config["synth"]["population"],
         seed=config["seed"],
-        code=code_version("synth/population.py", "synth/sessions.py", "synth/nwb.py",
-                          "tasks/minjerk.py"),
+        code=code_version("steps/data.py", "synth/population.py", "synth/sessions.py",
+                          "synth/nwb.py", "tasks/minjerk.py"),
     script:
         RUN_STEP
 
@@ -32,7 +32,7 @@ rule synthesize_betas:
         subjects=config["synth"]["subjects"],
         betas=config["synth"]["betas"],
         seed=config["seed"],
-        code=code_version("synth/lift.py", "synth/betas.py", "tasks/minjerk.py"),
+        code=code_version("steps/data.py", "synth/lift.py", "synth/betas.py", "tasks/minjerk.py"),
     script:
         RUN_STEP
 
@@ -46,7 +46,7 @@ rule synthesize_lift_kinematics:
         subjects=config["synth"]["subjects"],
         lift=config["synth"]["lift"],
         seed=config["seed"],
-        code=code_version("synth/lift.py", "tasks/minjerk.py"),
+        code=code_version("steps/data.py", "synth/lift.py", "tasks/minjerk.py"),
     script:
         RUN_STEP
 
@@ -59,7 +59,7 @@ rule ingest_betas:
     log:
         "results/logs/ingest_betas/betas.log",
     params:
-        code=code_version("io/tables.py"),
+        code=code_version("steps/data.py", "io/tables.py"),
     script:
         RUN_STEP
 
@@ -73,6 +73,6 @@ rule ingest_lift_kinematics:
         "results/logs/ingest_lift_kinematics/lift.log",
     params:
         filter=config["lift_filter"],
-        code=code_version("io/tables.py", "preprocess/kinematics.py"),
+        code=code_version("steps/data.py", "io/tables.py", "preprocess/kinematics.py"),
     script:
         RUN_STEP

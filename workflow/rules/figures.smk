@@ -11,7 +11,7 @@ rule plot_pca_trajectories:
         "results/logs/plot_pca_trajectories/pca_trajectories.log",
     params:
         n_components=config["figures"]["pca_trajectories"]["n_components"],
-        code=code_version("figures/neural.py", "figures/style.py", "analysis/pca.py",
-                          "analysis/_validation.py"),
+        code=code_version("steps/neural.py", "figures/neural.py", "figures/style.py",
+                          "analysis/pca.py", "analysis/_validation.py"),
     script:
         RUN_STEP

@@ -406,11 +406,11 @@ def _eigenbasis_starts(A: np.ndarray, B: np.ndarray) -> list[np.ndarray]:
 def _starting_points(A, B, n_random_starts: int, rng) -> list[np.ndarray]:
     """Identity, eigenbasis alignments and seeded random rotations, each in both components."""
     n = A.shape[0]
-    starts = [np.eye(n)] + _eigenbasis_starts(A, B)[::2]
+    starts = [np.eye(n), _reflect(np.eye(n))] + _eigenbasis_starts(A, B)
     for k in range(n_random_starts):
         Q = _haar_orthogonal(n, rng)
         # Alternate the determinant so both components of O(n) get random starts.
-        starts.append(Q if np.linalg.det(Q) > 0 else _reflect(Q))
+        starts.append(Q if (np.linalg.det(Q) > 0) == (k % 2 == 0) else _reflect(Q))
     return starts
 
 

@@ -1,0 +1,52 @@
+"""What each Snakemake rule does: read its inputs, call one science function, write its outputs.
+
+Every rule runs ``workflow/scripts/run_step.py``, which calls :func:`run_step` with Snakemake's
+``snakemake`` object. :func:`run_step` sends the log to the rule's log file, looks the step up by
+rule name in :data:`STEPS` and turns a bad input into one line on stderr and a non-zero exit, so
+the user reads what to fix and Snakemake removes any output. Steps live in one module per stage.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from types import ModuleType
+
+from threadpoolctl import threadpool_limits
+
+from motorloop.errors import InputError
+from motorloop.steps import data, neural
+
+log = logging.getLogger("motorloop")
+STAGES: tuple[ModuleType, ...] = (data, neural)
+
+
+def _steps() -> dict:
+    """Public functions of the stage modules, by name (= rule name)."""
+    steps = {}
+    for stage in STAGES:
+        for name, value in vars(stage).items():
+            if callable(value) and not name.startswith("_") and getattr(
+                    value, "__module__", None) == stage.__name__:
+                steps[name] = value
+    return steps
+
+
+STEPS = _steps()
+
+
+def run_step(smk) -> None:
+    """Run the step named like the Snakemake rule, logging to the rule's log file."""
+    logging.basicConfig(
+        level=logging.INFO, format="%(asctime)s %(name)s %(levelname)s %(message)s",
+        handlers=[logging.FileHandler(smk.log[0], mode="w"), logging.StreamHandler(sys.stderr)],
+        force=True,
+    )
+    step = STEPS[smk.rule]
+    try:
+        # BLAS may use only the rule's threads: oversubscribed cores slow SVDs down 30-50x
+        with threadpool_limits(limits=smk.threads):
+            step(list(smk.input), smk.output, dict(smk.params))
+    except InputError as exc:
+        log.error("%s", exc)
+        sys.exit(1)

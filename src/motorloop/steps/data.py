@@ -1,0 +1,93 @@
+"""Steps of the data stage: built-in data in the real formats, and their ingestion."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from motorloop.io.artifacts import write_artifact
+from motorloop.steps._common import attrs_for, seed_for
+
+log = logging.getLogger("motorloop")
+
+
+def synthesize_nwb(inputs, outputs, params):
+    """Simulate one session (counts drawn around the configured mean +- sd) and write NWB."""
+    from motorloop.synth.nwb import write_session_nwb
+    from motorloop.synth.sessions import simulate_session
+
+    spec = params["spec"]
+    seed = seed_for(params["seed"], params["session"])
+    rng = np.random.default_rng(seed)
+    n_units = max(10, int(round(rng.normal(spec["units_mean"], spec["units_sd"]))))
+    n_trials = max(1, int(round(rng.normal(spec["trials_mean"], spec["trials_sd"]))))
+    task_params = dict(spec["layout"], latent=params["latent"], population=params["population"])
+    log.info("simulating %s: task %s, %d units, %d trials", params["session"], spec["task"],
+             n_units, n_trials)
+    session = simulate_session(params["session"], spec["task"], spec["subject"], n_trials,
+                               n_units, task_params, seed)
+    write_session_nwb(session, outputs[0], seed)
+    log.info("ground truth: %s", session.truth)
+
+
+def _subjects(params):
+    from motorloop.synth.lift import draw_subjects
+
+    p = params["subjects"]
+    return draw_subjects(p["n_subjects"], params["seed"], p["jump_deg"], p["decay_trials"],
+                         p["baseline_deg"])
+
+
+def _write_table(frame, path):
+    tmp = Path(path).with_name(f".{Path(path).name}.tmp")
+    frame.to_csv(tmp, sep="\t", index=False, float_format="%.6g")
+    tmp.replace(path)
+
+
+def synthesize_betas(inputs, outputs, params):
+    """Write the built-in tidy beta table."""
+    from motorloop.synth.betas import simulate_beta_table
+
+    subjects = _subjects(params)
+    frame = simulate_beta_table(subjects, params["subjects"]["n_runs"], params["betas"],
+                                seed_for(params["seed"], "betas"))
+    _write_table(frame, outputs[0])
+    log.info("wrote %d beta rows for %d subjects", len(frame), len(subjects))
+
+
+def synthesize_lift_kinematics(inputs, outputs, params):
+    """Write the built-in tidy lift kinematics table."""
+    from motorloop.synth.lift import simulate_lift_table
+
+    subjects = _subjects(params)
+    frame = simulate_lift_table(subjects, params["subjects"]["n_runs"],
+                                params["lift"]["trials_per_run"], params["lift"],
+                                seed_for(params["seed"], "lift"))
+    _write_table(frame, outputs[0])
+    log.info("wrote %d samples of lift kinematics for %d subjects", len(frame), len(subjects))
+
+
+
+def ingest_betas(inputs, outputs, params):
+    """Tidy beta table -> validated (subject, run, condition, fir_bin, roi) artifact."""
+    from motorloop.io.tables import read_beta_table
+
+    betas = read_beta_table(inputs[0])
+    write_artifact(betas.to_dataset(), outputs[0], attrs_for("ingest_betas", params, inputs))
+    log.info("betas: %s", dict(betas.sizes))
+
+
+def ingest_lift_kinematics(inputs, outputs, params):
+    """Tidy lift table -> validated (trial, sample) traces."""
+    from motorloop.io.tables import read_lift_table
+    from motorloop.preprocess.kinematics import butter_lowpass_sos, filter_padlen
+
+    sos = butter_lowpass_sos(params["filter"]["rate_hz"], params["filter"]["cutoff_hz"],
+                             params["filter"]["order"])
+    lift = read_lift_table(inputs[0], min_samples=filter_padlen(sos) + 1)
+    write_artifact(lift, outputs[0], attrs_for("ingest_lift_kinematics", params, inputs))
+    log.info("lift kinematics: %d trials", lift.sizes["trial"])
+
+
