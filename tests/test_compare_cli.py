@@ -67,7 +67,8 @@ def test_epoch_selects_the_window_before_scoring():
 
 def test_cli_errors_are_one_line_and_exit_non_zero(artifacts, tmp_path, capsys):
     assert main(["compare", "cca", str(artifacts[0])]) == 1
-    assert capsys.readouterr().err.strip() == "motorloop: error: compare: B: cca compares two datasets"
+    message = "motorloop: error: compare: B: cca compares two datasets"
+    assert capsys.readouterr().err.strip() == message
     bad = tmp_path / "flat.npy"
     np.save(bad, np.zeros((3, 4)))
     assert main(["compare", "jpca", str(bad)]) == 1

@@ -1,4 +1,4 @@
-"""``motorloop`` command line: inspect artifacts (and, with the analysis layer, compare datasets)."""
+"""``motorloop`` command line: inspect artifacts and compare datasets."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The one error type for bad input: it names the file (or config key), the field and the problem."""
+"""The one error type for bad input: it names the file (or config key), field and problem."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""One look for every figure, rendered the same way on every machine (Agg, fixed fonts and sizes)."""
+"""One look for every figure, rendered the same way everywhere (Agg, fixed fonts and sizes)."""
 
 from __future__ import annotations
 

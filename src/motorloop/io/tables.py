@@ -59,7 +59,8 @@ def read_beta_table(path: str | os.PathLike) -> xr.DataArray:
     duplicated = frame.duplicated(list(BETA_DIMS))
     if duplicated.any():
         row = frame.loc[duplicated].iloc[0]
-        raise InputError(path, "rows", "duplicated key " + ", ".join(f"{k}={row[k]}" for k in BETA_DIMS))
+        key = ", ".join(f"{k}={row[k]}" for k in BETA_DIMS)
+        raise InputError(path, "rows", f"duplicated key {key}")
     series = frame.set_index(list(BETA_DIMS))["beta"]
     full = series.to_xarray()
     if full.isnull().any():

@@ -107,7 +107,7 @@ def trial_average(x: np.ndarray, labels) -> tuple[np.ndarray, np.ndarray, np.nda
 
 
 def resample_cubic(x: np.ndarray, t: np.ndarray, t_new: np.ndarray, axis: int = 1) -> np.ndarray:
-    """Cubic-spline interpolation of ``x`` sampled at ``t`` onto ``t_new`` (inside ``t``'s range)."""
+    """Cubic-spline interpolation of ``x`` sampled at ``t`` onto ``t_new`` (inside ``t``)."""
     t, t_new = np.asarray(t, dtype=float), np.asarray(t_new, dtype=float)
     if t_new.min() < t.min() - 1e-9 or t_new.max() > t.max() + 1e-9:
         raise ValueError("resample_cubic does not extrapolate: t_new must lie inside t")
@@ -282,7 +282,7 @@ def preprocess_session(ds: xr.Dataset, opt: PreprocessOptions) -> xr.Dataset:
 
 
 def _sample_behavior(series: xr.DataArray, times: np.ndarray) -> np.ndarray:
-    """Linear interpolation of a behaviour series at per-trial times (trial, time) -> (.., channel)."""
+    """Linear interpolation of a behaviour series at per-trial times (trial, time, channel)."""
     t = series[series.dims[0]].values
     values = series.values
     return np.stack([np.interp(times, t, values[:, ch]) for ch in range(values.shape[1])], -1)

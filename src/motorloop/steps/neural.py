@@ -105,7 +105,8 @@ def tabulate_monkey_alignment(inputs, outputs, params):
                                          subject=[subject])
                           .assign(n_sessions=(("method", "subject"), [[len(per_session)]])))
     table = xr.combine_by_coords(blocks)
-    write_table(table, outputs.csv, outputs.nc, attrs_for("tabulate_monkey_alignment", params, inputs))
+    attrs = attrs_for("tabulate_monkey_alignment", params, inputs)
+    write_table(table, outputs.csv, outputs.nc, attrs)
 
 
 

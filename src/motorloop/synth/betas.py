@@ -18,7 +18,8 @@ from motorloop.synth.lift import SubjectAdaptation
 CONDITIONS = ("pre_2_4", "pre_5_7", "pre_8_10", "rot_11", "post_12_14", "post_15_17",
               "post_18_20")
 ROTATION_CONDITION = "rot_11"
-# Structures of the Juelich histological atlas (FSL); the first eight groups are P3's sensorimotor set.
+# Structures of the Juelich histological atlas (FSL); SENSORIMOTOR_STRUCTURES are P3's eight
+# sensorimotor groups (AIPS, cerebellum, insula, 4a, 4p, parietal operculum, S1, SPL).
 SENSORIMOTOR_STRUCTURES = (
     "GM Anterior intra-parietal sulcus hIP1", "GM Anterior intra-parietal sulcus hIP2",
     "GM Cerebellum", "GM Insula Ig1", "GM Insula Id1", "GM Primary motor cortex BA4a",

@@ -131,7 +131,8 @@ class Population:
         return self.baseline_hz * np.exp(np.clip(z @ self.loadings.T, -10.0, 4.0))
 
 
-def poisson_spike_times(rates_hz: np.ndarray, t0: float, rng: np.random.Generator) -> list[np.ndarray]:
+def poisson_spike_times(rates_hz: np.ndarray, t0: float,
+                        rng: np.random.Generator) -> list[np.ndarray]:
     """Draw spike times per unit from rates (time, unit) sampled every ``SPIKE_DT`` from ``t0``."""
     counts = rng.poisson(rates_hz * SPIKE_DT)
     spikes = []
