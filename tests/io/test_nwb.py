@@ -79,3 +79,12 @@ def test_a_file_that_is_not_nwb_is_an_error(tmp_path):
     path.write_bytes(b"not hdf5")
     with pytest.raises(InputError, match="not a readable NWB file"):
         read_nwb_session(path)
+
+
+def test_the_same_session_and_seed_write_byte_identical_files(co_session, co_nwb, tmp_path):
+    from motorloop.synth.nwb import write_session_nwb
+
+    again = write_session_nwb(co_session, tmp_path / "again.nwb", seed=7)
+    assert again.read_bytes() == co_nwb.read_bytes()
+    other = write_session_nwb(co_session, tmp_path / "other.nwb", seed=8)
+    assert other.read_bytes() != co_nwb.read_bytes()

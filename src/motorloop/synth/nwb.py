@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import datetime as dt
 import os
+import random
 import uuid
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 from pynwb import NWBHDF5IO, NWBFile, TimeSeries
@@ -41,6 +43,7 @@ def write_session_nwb(session: SessionData, path: str | os.PathLike, seed: int) 
         session_description=f"motorloop synthetic {session.task} session {session.name}",
         identifier=str(uuid.uuid5(uuid.NAMESPACE_URL, f"motorloop/{session.name}/{seed}")),
         session_start_time=SESSION_START,
+        file_create_date=SESSION_START,
         experimenter=["Generator, Motorloop"],
         lab="motorloop",
         institution="motorloop",
@@ -52,6 +55,7 @@ def write_session_nwb(session: SessionData, path: str | os.PathLike, seed: int) 
     _add_trials(nwb, session)
     _add_units(nwb, session)
     _add_behavior(nwb, session)
+    _seed_object_ids(nwb, seed)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp.nwb")
     try:
@@ -61,6 +65,14 @@ def write_session_nwb(session: SessionData, path: str | os.PathLike, seed: int) 
     finally:
         tmp.unlink(missing_ok=True)
     return path
+
+
+def _seed_object_ids(nwb: NWBFile, seed: int) -> None:
+    """Replace hdmf's random object IDs (uuid4) by seeded ones, so that the same config writes
+    byte-identical files. hdmf draws them through ``hdmf.container.uuid4``."""
+    rng = random.Random(seed)
+    with mock.patch("hdmf.container.uuid4", lambda: uuid.UUID(int=rng.getrandbits(128), version=4)):
+        nwb.generate_new_id()
 
 
 def _add_trials(nwb: NWBFile, session: SessionData) -> None:
