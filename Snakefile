@@ -15,6 +15,7 @@ include: "workflow/rules/data.smk"
 include: "workflow/rules/neural.smk"
 include: "workflow/rules/analysis.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/dtdm.smk"
 
 
 rule all:
@@ -26,3 +27,4 @@ rule all:
         "results/neural/analysis/jpca.csv",
         "results/neural/tables/monkey_alignment.csv",
         "results/neural/figures/pca_trajectories.png",
+        P3_TARGETS,

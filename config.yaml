@@ -82,9 +82,12 @@ synth:
     # P3: 16 subjects, 6 scanned runs of 40 trials
     n_subjects: 16
     n_runs: 6
+    # Subjects differ in their roll jump only. The KL divergence (DTDM) is scale free, so with
+    # adaptation rates and noise that vary across subjects too it would follow those, not the
+    # jump that drives the betas (tests/p3/test_pipeline_end_to_end.py shows both designs).
     jump_deg: [8.0, 30.0]
-    decay_trials: [0.5, 1.5]
-    baseline_deg: [1.0, 2.5]
+    decay_trials: [1.0, 1.0]
+    baseline_deg: [1.75, 1.75]
   betas:
     n_structures: 62      # Juelich atlas: 62 bilateral structures, 124 left/right labels
     n_fir_bins: 17
@@ -185,3 +188,62 @@ lift_filter:
 figures:
   pca_trajectories:
     n_components: 2
+
+dtdm:
+  # P3 (Mitchell et al. 2021): behaviour §2.4 and §3.1, DTDM §3.2, fMRI betas §2.5 and §3.3.
+  # The filter of the lift kinematics is lift_filter (above).
+  grasp: unconstrained    # grasp type analysed (lift table column grasp)
+  lift: {threshold_mm: 1.0, min_samples: 20, window_s: 0.25, error_deg: 5.0}
+  block_trials: 20        # trials per block; the conditions below are trial_in_block ranges
+  conditions:
+    pre_2_4: {group: pre, trials: [2, 4]}
+    pre_5_7: {group: pre, trials: [5, 7]}
+    pre_8_10: {group: pre, trials: [8, 10]}
+    rot_11: {group: rot, trials: [11, 11]}
+    post_12_14: {group: post, trials: [12, 14]}
+    post_15_17: {group: post, trials: [15, 17]}
+    post_18_20: {group: post, trials: [18, 20]}
+  min_trials: {prepost: 3, rot: 2}   # valid trials a subject needs for its own W_i and W_e
+  state_histogram_bins: 30
+  distance_histogram_bins: 40
+  anderson_darling: {n_resamples: 999, n_repeats: 1000}   # permutations; bootstrap resamples
+  weibull_gof: {n_mc_samples: 999}
+  max_test_samples: 500   # distances per set entering the AD tests of distance distributions
+  cvar_alpha: 0.1         # lower tail of the reward = largest 10 % of distances
+  seed: 0                 # seeds every resampling of the P3 stage
+  betas_source: table     # table: data.betas (or the built-in table); nifti: the images below
+  nifti:                  # SPM-style beta images + label atlas; null: the built-in images
+    manifest: null        # TSV: subject, run, condition, fir_bin, image[, volume]
+    atlas: null           # integer label NIfTI
+    labels: null          # TSV: index, name
+  betas:
+    n_fir_bins: 17
+    fir_bin_s: 0.4
+    pre_lift_onset_bin: 0   # the FIR window starts with the pre-lift event ...
+    lift_onset_bin: 3       # ... and lift onset falls at the start of bin 3
+    pre_lift_bins: [0, 1]
+    hrf: [6, 16, 1, 1, 6, 0, 32]   # SPM canonical double gamma
+    hrf_microtime: 16
+    lift_threshold: 0.5     # lift bins: P(lift | bin) above this (paper: bins 15-16)
+    n_features: 10          # treelet features K
+    pca_fraction: 0.5       # Fig 2: PCs needed for this fraction of the variance
+    sensorimotor_structures:   # ROI labels are "<structure> L" and "<structure> R"
+      - GM Anterior intra-parietal sulcus hIP1
+      - GM Anterior intra-parietal sulcus hIP2
+      - GM Cerebellum
+      - GM Insula Ig1
+      - GM Insula Id1
+      - GM Primary motor cortex BA4a
+      - GM Primary motor cortex BA4p
+      - GM Secondary somatosensory cortex / Parietal operculum OP1
+      - GM Secondary somatosensory cortex / Parietal operculum OP4
+      - GM Primary somatosensory cortex BA1
+      - GM Primary somatosensory cortex BA2
+      - GM Primary somatosensory cortex BA3a
+      - GM Primary somatosensory cortex BA3b
+      - GM Superior parietal lobule 5Ci
+      - GM Superior parietal lobule 7A
+  relations: {ransac_seed: 0, max_trials: 1000, residual_threshold: null}
+  figures:
+    fig6: {bins: [0, 15]}   # FIR bins of the Weibull panels
+    fig7: {subjects: null}  # two subjects to show; null = nearest the 25th/75th DTDM percentiles

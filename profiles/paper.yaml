@@ -21,3 +21,9 @@ lift_filter:
   rate_hz: 150.0
   order: 4
   cutoff_hz: 5.0
+dtdm:
+  anderson_darling: {n_resamples: 9999, n_repeats: 10000}
+  weibull_gof: {n_mc_samples: 9999}
+  max_test_samples: 1000
+  cvar_alpha: 0.1
+  betas: {n_fir_bins: 17, fir_bin_s: 0.4, pre_lift_bins: [0, 1], n_features: 10}

@@ -20,3 +20,7 @@ synth:
 analysis:
   bootstrap: {n_boot: 1000}
   dsa: {rank: 6}
+dtdm:
+  anderson_darling: {n_resamples: 99, n_repeats: 50}
+  weibull_gof: {n_mc_samples: 99}
+  max_test_samples: 200

@@ -9,12 +9,13 @@ import shutil
 import pytest
 import xarray as xr
 from matplotlib.testing.compare import compare_images
-
 from tests.conftest import ROOT
 
 pytestmark = pytest.mark.workflow
 BASELINES = ROOT / "tests" / "baselines"
-FIGURES = {"pca_trajectories": "results/neural/figures"}
+# figures by their path under results/; baselines mirror that path (papers reuse names like fig4)
+FIGURES = ["neural/figures/pca_trajectories",
+           *(f"p3_dtdm/figures/{fig}" for fig in ("fig1", "fig2", "fig4", "fig5", "fig6", "fig7"))]
 PIXEL_TOLERANCE = 2.0  # RMS over 0-255 grey levels
 
 
@@ -24,14 +25,14 @@ def _plot_data(path):
     return ds
 
 
-@pytest.mark.parametrize("name", sorted(FIGURES))
-def test_figure_matches_its_baseline(name, tiny_run, update_baselines):
-    folder = tiny_run / FIGURES[name]
-    png, data = folder / f"{name}.png", folder / f"{name}.nc"
+@pytest.mark.parametrize("figure", FIGURES)
+def test_figure_matches_its_baseline(figure, tiny_run, update_baselines):
+    png, data = (tiny_run / "results" / f"{figure}{ext}" for ext in (".png", ".nc"))
+    base_png, base_data = (BASELINES / f"{figure}{ext}" for ext in (".png", ".nc"))
     if update_baselines:
-        BASELINES.mkdir(exist_ok=True)
-        shutil.copy2(png, BASELINES / png.name)
-        _plot_data(data).to_netcdf(BASELINES / data.name, engine="h5netcdf")
+        base_png.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(png, base_png)
+        _plot_data(data).to_netcdf(base_data, engine="h5netcdf")
         pytest.skip("baseline refreshed")
-    xr.testing.assert_identical(_plot_data(data), _plot_data(BASELINES / data.name))
-    assert compare_images(str(BASELINES / png.name), str(png), tol=PIXEL_TOLERANCE) is None
+    xr.testing.assert_identical(_plot_data(data), _plot_data(base_data))
+    assert compare_images(str(base_png), str(png), tol=PIXEL_TOLERANCE) is None

@@ -76,7 +76,12 @@ def test_editing_a_package_module_reruns_the_rules_that_use_it(repo_copy, tiny_r
         result = snakemake(repo_copy, tiny_run, "-n")
     finally:
         module.write_text(original)
-    assert _planned_jobs(result) == {"ingest_betas": 1, "ingest_lift_kinematics": 1, "all": 1}
+    # the ingested tables feed the P3 stage, so its rules rerun after the ingestion rules
+    p3 = {"compute_lift_states": 1, "compare_state_distributions": 1,
+          "fit_error_distributions": 1, "transform_betas": 1, "compare_beta_distributions": 1,
+          "relate_errors_to_betas": 1, "tabulate_p3_stats": 1, "plot_p3_figure": 6}
+    assert _planned_jobs(result) == {"ingest_betas": 1, "ingest_lift_kinematics": 1, **p3,
+                                     "all": 1}
 
 
 def test_a_malformed_nwb_file_fails_its_rule_with_one_clear_line(repo_copy, tmp_path):

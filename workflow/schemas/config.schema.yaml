@@ -5,7 +5,7 @@ description: >
   and profiles/paper.yaml overlay it. Unknown keys are errors, so a typo cannot pass silently.
 type: object
 additionalProperties: false
-required: [seed, device, data, synth, preprocess, analysis, lift_filter, figures]
+required: [seed, device, data, synth, preprocess, analysis, lift_filter, figures, dtdm]
 
 $defs:
   epoch:
@@ -275,3 +275,127 @@ properties:
         additionalProperties: false
         properties:
           n_components: {type: integer, minimum: 2, default: 2}
+  dtdm:
+    type: object
+    additionalProperties: false
+    description: >
+      P3 (Mitchell et al. 2021): lift states, Weibull/DTDM errors, FIR-beta deviations and their
+      relation. The lift kinematics filter is lift_filter.
+    properties:
+      grasp: {type: string, default: unconstrained, description: grasp type analysed (lift table column grasp)}
+      lift:
+        type: object
+        additionalProperties: false
+        description: lift onset and state per trial (P3 §2.4)
+        properties:
+          threshold_mm: {type: number, default: 1.0, description: height that counts as lifted (mm)}
+          min_samples: {type: integer, minimum: 1, default: 20, description: samples the height must stay above the threshold}
+          window_s: {type: number, exclusiveMinimum: 0, default: 0.25, description: "state = max |roll| within this window after lift onset (s)"}
+          error_deg: {type: number, minimum: 0, default: 5.0, description: a trial is an error when its state exceeds this (deg)}
+      block_trials: {type: integer, minimum: 2, default: 20, description: trials per block (two centre-of-mass rotations)}
+      conditions:
+        type: object
+        description: "condition name (as in the beta table) -> {group: pre|rot|post, trials: [first, last] trial_in_block}"
+        minProperties: 2
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [group, trials]
+          properties:
+            group: {type: string, enum: [pre, rot, post]}
+            trials:
+              type: array
+              items: {type: integer, minimum: 1}
+              minItems: 2
+              maxItems: 2
+      min_trials:
+        type: object
+        additionalProperties: false
+        description: valid trials a subject needs to enter the per-subject analyses (others are logged and counted)
+        properties:
+          prepost: {type: integer, minimum: 2, default: 3, description: valid pre/post trials}
+          rot: {type: integer, minimum: 1, default: 2, description: valid rotation trials}
+      state_histogram_bins: {type: integer, minimum: 2, default: 30, description: bins of the state histograms (Fig 4)}
+      distance_histogram_bins: {type: integer, minimum: 2, default: 40, description: bins of the distance histograms (Fig 5, 7)}
+      anderson_darling:
+        type: object
+        additionalProperties: false
+        properties:
+          n_resamples: {type: integer, minimum: 9, default: 999, description: permutations of the k-sample Anderson-Darling p-values}
+          n_repeats: {type: integer, minimum: 1, default: 1000, description: bootstrap resamples of pre/post to the rotation sample size}
+      weibull_gof:
+        type: object
+        additionalProperties: false
+        properties:
+          n_mc_samples: {type: integer, minimum: 9, default: 999, description: Monte-Carlo samples of the Weibull Anderson-Darling goodness of fit}
+      max_test_samples: {type: integer, minimum: 10, default: 500, description: "distances per set (drawn without replacement) in the goodness-of-fit and error-vs-ideal tests; the fits use all"}
+      cvar_alpha: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.1, description: CVaR tail probability (fraction of largest distances)}
+      seed: {type: integer, minimum: 0, default: 0, description: seeds every resampling of the P3 stage}
+      betas_source: {type: string, enum: [table, nifti], default: table, description: "where the P3 betas come from: the tidy table (data.betas or built-in) or beta images (dtdm.nifti)"}
+      nifti:
+        type: object
+        additionalProperties: false
+        description: SPM-style beta images and a label atlas, local files; all null = the built-in images
+        properties:
+          manifest: {type: [string, "null"], default: null, description: "TSV/CSV subject, run, condition, fir_bin, image[, volume]; image paths relative to its folder"}
+          atlas: {type: [string, "null"], default: null, description: integer label NIfTI (0 = background)}
+          labels: {type: [string, "null"], default: null, description: "TSV/CSV index, name: the ROI label of each atlas index"}
+      betas:
+        type: object
+        additionalProperties: false
+        description: FIR betas (P3 §2.5, §3.3)
+        properties:
+          n_fir_bins: {type: integer, minimum: 2, default: 17, description: FIR bins the betas must have}
+          fir_bin_s: {type: number, exclusiveMinimum: 0, default: 0.4, description: FIR bin width (s)}
+          pre_lift_onset_bin: {type: integer, minimum: 0, default: 0, description: bin of the pre-lift event (window start)}
+          lift_onset_bin: {type: integer, minimum: 1, default: 3, description: bin at whose start lift onset falls}
+          pre_lift_bins:
+            type: array
+            items: {type: integer, minimum: 0}
+            minItems: 1
+            default: [0, 1]
+            description: bins before lift onset (t-test)
+          hrf:
+            type: array
+            items: {type: number}
+            minItems: 1
+            maxItems: 7
+            default: [6, 16, 1, 1, 6, 0, 32]
+            description: SPM canonical HRF parameters (delays, dispersions, ratio, onset, length)
+          hrf_microtime: {type: integer, minimum: 1, default: 16, description: SPM microtime resolution}
+          lift_threshold: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.5, description: "lift bins: P(lift | bin) above this"}
+          n_features: {type: integer, minimum: 1, default: 10, description: treelet features K}
+          pca_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: fraction of variance whose PC count Fig 2 reports}
+          sensorimotor_structures:
+            type: array
+            items: {type: string}
+            minItems: 1
+            description: "atlas structures of the sensorimotor set; ROI labels read '<structure> L' / '<structure> R'"
+      relations:
+        type: object
+        additionalProperties: false
+        description: RANSAC lines of the errors against the mean beta deviation (Fig 7)
+        properties:
+          ransac_seed: {type: integer, minimum: 0, default: 0}
+          max_trials: {type: integer, minimum: 1, default: 1000, description: random minimal subsets RANSAC tries}
+          residual_threshold: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "largest inlier residual; null = the median absolute deviation of y"}
+      figures:
+        type: object
+        additionalProperties: false
+        properties:
+          fig6:
+            type: object
+            additionalProperties: false
+            properties:
+              bins: {type: array, items: {type: integer, minimum: 0}, minItems: 1, default: [0, 15], description: FIR bins of the Weibull panels}
+          fig7:
+            type: object
+            additionalProperties: false
+            properties:
+              subjects:
+                type: [array, "null"]
+                items: {type: string}
+                minItems: 2
+                maxItems: 2
+                default: null
+                description: two subjects shown; null = those nearest the 25th and 75th percentiles of the DTDM error

@@ -15,10 +15,10 @@ from types import ModuleType
 from threadpoolctl import threadpool_limits
 
 from motorloop.errors import InputError
-from motorloop.steps import data, neural
+from motorloop.steps import data, neural, p3
 
 log = logging.getLogger("motorloop")
-STAGES: tuple[ModuleType, ...] = (data, neural)
+STAGES: tuple[ModuleType, ...] = (data, neural, p3)
 
 
 def _steps() -> dict:
