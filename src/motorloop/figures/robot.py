@@ -1,0 +1,131 @@
+"""Figure 8 of P3 (robot adaptation) and the robot table, from the output of `run_adaptation`."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from motorloop.figures.style import new_figure
+
+__all__ = ["fig8_data", "plot_fig8", "robot_table"]
+
+# Paper colours: red = centred model and weight, green = not updated, blue = updated.
+CONTROLLERS = {
+    "centred": ("centred model, centred weight", "tab:red"),
+    "none": ("not updated, off-centre weight", "tab:green"),
+    "mse": ("updated (MSE), off-centre weight", "tab:grey"),
+    "dtdm": ("updated (DTDM), off-centre weight", "tab:blue"),
+}
+
+
+def _check(ds: xr.Dataset):
+    missing = {"model_error", "abs_roll_deg", "trials_to_adapt"} - set(ds.data_vars)
+    if missing:
+        raise ValueError(f"adaptation dataset: missing variables {sorted(missing)}")
+    if "switch_trial" not in ds.attrs or "adapt_window" not in ds.attrs:
+        raise ValueError("adaptation dataset: attrs switch_trial and adapt_window are required")
+
+
+def fig8_data(ds: xr.Dataset) -> xr.Dataset:
+    """Plot data of Figure 8.
+
+    Top: model error per trial, one curve per arm after the switch (the shared pre-switch part
+    repeated). Bottom: |roll| over a trial (deg vs s), averaged over the last ``adapt_window``
+    trials of each controller: centred (last pre-switch trials) and each arm after the switch.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Output of `motorloop.train.adaptation.run_adaptation`.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``model_error`` (arm, trial), ``abs_roll_deg`` (controller, time), ``abs_roll_sem``
+        (controller, time); attrs ``switch_trial``.
+    """
+    _check(ds)
+    switch, window = int(ds.attrs["switch_trial"]), int(ds.attrs["adapt_window"])
+    dt = float(ds.attrs.get("control_dt_s", 1.0))
+    n_trials = ds.sizes["trial"]
+    pre = ds["abs_roll_deg"].isel(arm=0, trial=slice(switch - window, switch))
+    rows = {"centred": pre}
+    for arm in ds["arm"].values:
+        rows[str(arm)] = ds["abs_roll_deg"].sel(arm=arm).isel(
+            trial=slice(max(switch, n_trials - window), n_trials))
+    names = [c for c in CONTROLLERS if c in rows]
+    mean = np.stack([rows[c].mean("trial").values for c in names])
+    sem = np.stack([rows[c].std("trial", ddof=1).values / np.sqrt(rows[c].sizes["trial"])
+                    if rows[c].sizes["trial"] > 1 else np.zeros(ds.sizes["step"])
+                    for c in names])
+    time = (ds["step"].values + 1) * dt
+    return xr.Dataset(
+        {"model_error": ds["model_error"],
+         "abs_roll_deg": (("controller", "time"), mean),
+         "abs_roll_sem": (("controller", "time"), sem)},
+        coords={"controller": names, "time": ("time", time, {"units": "s"})},
+        attrs={"switch_trial": switch, "window": window},
+    )
+
+
+def plot_fig8(data: xr.Dataset):
+    """Figure 8: model error vs trial with the switch (top), |roll| over a trial (bottom)."""
+    fig, axes = new_figure(2, 1, panel_size=(5.0, 2.2))
+    top, bottom = axes[0, 0], axes[1, 0]
+    switch = int(data.attrs["switch_trial"])
+    trial = data["trial"].values
+    for arm in data["arm"].values:
+        label, color = CONTROLLERS[str(arm)]
+        post = trial >= switch - 1
+        top.plot(trial[post], data["model_error"].sel(arm=arm).values[post], color=color,
+                 label=label.split(",")[0])
+    top.plot(trial[trial < switch], data["model_error"].isel(arm=0).values[trial < switch],
+             color="black", label="before the switch")
+    top.axvline(switch - 0.5, color="0.5", linestyle="--", linewidth=0.8)
+    top.set_yscale("log")
+    top.set_xlabel("trial")
+    top.set_ylabel("model error")
+    top.legend(frameon=False, fontsize=6)
+    t = data["time"].values
+    for c in data["controller"].values:
+        label, color = CONTROLLERS[str(c)]
+        m = data["abs_roll_deg"].sel(controller=c).values
+        s = data["abs_roll_sem"].sel(controller=c).values
+        bottom.plot(t, m, color=color, label=label)
+        bottom.fill_between(t, m - s, m + s, color=color, alpha=0.2, linewidth=0)
+    bottom.set_xlabel("time in trial (s)")
+    bottom.set_ylabel("|roll| (deg)")
+    bottom.legend(frameon=False, fontsize=6)
+    return fig
+
+
+def robot_table(ds: xr.Dataset, priors: xr.Dataset | None = None) -> pd.DataFrame:
+    """One row per arm: error before/after, trials to adapt, mean |roll| and lift rate after.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        Output of `run_adaptation`.
+    priors : xarray.Dataset, optional
+        Report of `train_prior_policies`; adds each prior's lift success rate as a column.
+
+    Returns
+    -------
+    pandas.DataFrame
+    """
+    _check(ds)
+    table = pd.DataFrame({
+        "arm": [str(a) for a in ds["arm"].values],
+        "error_pre": float(ds["error_pre"]),
+        "error_post_last": ds["error_post_last"].values,
+        "trials_to_adapt": ds["trials_to_adapt"].values,
+        "mean_abs_roll_pre_deg": float(ds["mean_abs_roll_pre_deg"]),
+        "mean_abs_roll_post_deg": ds["mean_abs_roll_post_deg"].values,
+        "lift_rate_post": ds["lift_rate_post"].values,
+        "seed": int(ds.attrs["seed"]),
+    })
+    if priors is not None:
+        for name, rate in zip(priors["prior"].values, priors["success_rate"].values):
+            table[f"prior_success_{name}"] = float(rate)
+    return table
