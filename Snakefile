@@ -16,6 +16,7 @@ include: "workflow/rules/neural.smk"
 include: "workflow/rules/analysis.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/dtdm.smk"
+include: "workflow/rules/robot.smk"
 
 
 rule all:
@@ -28,3 +29,5 @@ rule all:
         "results/neural/tables/monkey_alignment.csv",
         "results/neural/figures/pca_trajectories.png",
         P3_TARGETS,
+        "results/p3_dtdm/figures/fig8.png",
+        "results/p3_dtdm/tables/robot.csv",

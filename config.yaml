@@ -180,6 +180,44 @@ analysis:
   dsa: {n_delays: 5, delay_interval: 2, rank: 10, score_method: angular, seed: 0, epoch_ms: null}
   bootstrap: {n_boot: 10000, confidence_level: 0.95, seed: 0}
 
+robot:
+  # P3 §2.6, §3.4. Default profile: priors by behaviour cloning (SPEC decision) and fewer trials.
+  seed: 0
+  env:
+    block_half_size_m: [0.12, 0.025, 0.025]   # elongated along x; fingers close along y
+    block_mass_kg: 2.0                         # FetchPickAndPlace block
+    torsional_friction: 0.005                  # FetchPickAndPlace block
+    com_pre_m: 0.0
+    com_post_m: 0.08
+    obj_range_m: 0.03
+    start_offset_m: [-0.04, 0.0]
+    lift_height_m: 0.1
+    success_height_m: 0.05                     # subjects lift 5 cm
+    episode_steps: 30
+  priors:
+    method: behaviour_cloning                  # paper: DDPG + HER (not yet available)
+    n_demo_episodes: 80
+    demo_noise_std: 0.1
+    foreign_fraction: 0.3
+    bc_steps: 3000
+    bc_batch_size: 256
+    bc_lr: 1.0e-3
+    hidden: 128
+    n_eval_episodes: 20
+  model: {hidden: 256, n_layers: 3, lr: 1.0e-3, batch_size: 256, buffer_capacity: 1000000}
+  mpc: {n_candidates: 500, horizon: 15, lift_weight: 0.5}   # lift_weight 0 = pure |roll| cost
+  adaptation:
+    n_warmup_trials: 30
+    n_pre_trials: 20          # paper: about 400 trials before the switch
+    n_post_trials: 30
+    updates_per_trial: 30
+    arms: [none, mse, dtdm]
+    replay: since_switch
+    reset_optimizer: true
+    reference_trials: 10
+    adapt_window: 5
+    adapt_tolerance: 0.1
+
 lift_filter:
   rate_hz: 150.0    # sampling rate of the lift kinematics
   order: 4

@@ -27,3 +27,5 @@ dtdm:
   max_test_samples: 1000
   cvar_alpha: 0.1
   betas: {n_fir_bins: 17, fir_bin_s: 0.4, pre_lift_bins: [0, 1], n_features: 10}
+robot:
+  adaptation: {n_warmup_trials: 30, n_pre_trials: 370, n_post_trials: 400}

@@ -15,7 +15,8 @@ pytestmark = pytest.mark.workflow
 BASELINES = ROOT / "tests" / "baselines"
 # figures by their path under results/; baselines mirror that path (papers reuse names like fig4)
 FIGURES = ["neural/figures/pca_trajectories",
-           *(f"p3_dtdm/figures/{fig}" for fig in ("fig1", "fig2", "fig4", "fig5", "fig6", "fig7"))]
+           *(f"p3_dtdm/figures/{fig}"
+             for fig in ("fig1", "fig2", "fig4", "fig5", "fig6", "fig7", "fig8"))]
 PIXEL_TOLERANCE = 2.0  # RMS over 0-255 grey levels
 
 

@@ -39,6 +39,15 @@ def test_results_contract(tiny_run):
         read_artifact(tiny_run / f"results/neural/{table}.nc")
 
 
+def test_robot_stage_writes_its_table_with_every_controller(tiny_run):
+    import pandas as pd
+
+    table = pd.read_csv(tiny_run / "results/p3_dtdm/tables/robot.csv")
+    assert list(table.arm) == ["none", "mse", "dtdm"]
+    assert (tiny_run / "results/p3_dtdm/figures/fig8.png").is_file()
+    assert table.prior_success_centred.between(0, 1).all()
+
+
 def test_monkey_alignment_table_has_both_methods_and_monkeys(tiny_run):
     import pandas as pd
 

@@ -5,7 +5,7 @@ description: >
   and profiles/paper.yaml overlay it. Unknown keys are errors, so a typo cannot pass silently.
 type: object
 additionalProperties: false
-required: [seed, device, data, synth, preprocess, analysis, lift_filter, figures, dtdm]
+required: [seed, device, data, synth, preprocess, analysis, lift_filter, figures, dtdm, robot]
 
 $defs:
   epoch:
@@ -258,6 +258,74 @@ properties:
           n_boot: {type: integer, minimum: 100, default: 10000, description: bootstrap resamples (P1 10 000)}
           confidence_level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95}
           seed: {type: integer, minimum: 0, default: 0}
+  robot:
+    type: object
+    additionalProperties: false
+    description: P3 robot lift with a shifting centre of mass (§2.6, §3.4)
+    properties:
+      seed: {type: integer, minimum: 0, description: seeds priors, model and block placements}
+      env:
+        type: object
+        additionalProperties: false
+        description: FetchPickAndPlace with an elongated block whose centre of mass moves
+        properties:
+          block_half_size_m: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3, description: "half-extents (x long axis, y grasp axis, z)"}
+          block_mass_kg: {type: number, exclusiveMinimum: 0}
+          torsional_friction: {type: number, minimum: 0, description: torsional friction (m) of the block's contacts}
+          com_pre_m: {type: number, description: centre-of-mass offset along x before the switch}
+          com_post_m: {type: number, description: centre-of-mass offset along x after the switch}
+          obj_range_m: {type: number, minimum: 0, maximum: 0.15, description: random block placement range}
+          start_offset_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: gripper start relative to the block}
+          lift_height_m: {type: number, exclusiveMinimum: 0}
+          success_height_m: {type: number, exclusiveMinimum: 0, description: height that counts as lifted}
+          episode_steps: {type: integer, minimum: 1, description: steps per trial}
+      priors:
+        type: object
+        additionalProperties: false
+        description: the two stochastic prior policies (centred / off-centre)
+        properties:
+          method: {type: string, enum: [behaviour_cloning], description: how the priors are trained (SPEC decision; DDPG+HER to come)}
+          n_demo_episodes: {type: integer, minimum: 1}
+          demo_noise_std: {type: number, minimum: 0}
+          foreign_fraction: {type: number, minimum: 0, maximum: 1, description: demonstrations starting from the other prior's grasp}
+          bc_steps: {type: integer, minimum: 1}
+          bc_batch_size: {type: integer, minimum: 1}
+          bc_lr: {type: number, exclusiveMinimum: 0}
+          hidden: {type: integer, minimum: 1}
+          n_eval_episodes: {type: integer, minimum: 1}
+      model:
+        type: object
+        additionalProperties: false
+        description: dynamics model (paper MLP 3 x 256, Adam 1e-3, batch 256, replay 1e6)
+        properties:
+          hidden: {type: integer, minimum: 1}
+          n_layers: {type: integer, minimum: 1}
+          lr: {type: number, exclusiveMinimum: 0}
+          batch_size: {type: integer, minimum: 1}
+          buffer_capacity: {type: integer, minimum: 1}
+      mpc:
+        type: object
+        additionalProperties: false
+        description: zeroth-order random-shooting MPC (paper 500 rollouts of 15 steps)
+        properties:
+          n_candidates: {type: integer, minimum: 1}
+          horizon: {type: integer, minimum: 1}
+          lift_weight: {type: number, minimum: 0, description: "rad per m of height shortfall added to sum |roll| (0 = paper's cost)"}
+      adaptation:
+        type: object
+        additionalProperties: false
+        description: the switch experiment
+        properties:
+          n_warmup_trials: {type: integer, minimum: 1}
+          n_pre_trials: {type: integer, minimum: 1}
+          n_post_trials: {type: integer, minimum: 1}
+          updates_per_trial: {type: integer, minimum: 1}
+          arms: {type: array, items: {type: string, enum: [none, mse, dtdm]}, minItems: 1}
+          replay: {type: string, enum: [since_switch, all]}
+          reset_optimizer: {type: boolean}
+          reference_trials: {type: integer, minimum: 1}
+          adapt_window: {type: integer, minimum: 1}
+          adapt_tolerance: {type: number, minimum: 0}
   lift_filter:
     type: object
     additionalProperties: false

@@ -15,10 +15,10 @@ from types import ModuleType
 from threadpoolctl import threadpool_limits
 
 from motorloop.errors import InputError
-from motorloop.steps import data, neural, p3
+from motorloop.steps import data, neural, p3, robot
 
 log = logging.getLogger("motorloop")
-STAGES: tuple[ModuleType, ...] = (data, neural, p3)
+STAGES: tuple[ModuleType, ...] = (data, neural, p3, robot)
 
 
 def _steps() -> dict:
@@ -46,7 +46,7 @@ def run_step(smk) -> None:
     try:
         # BLAS may use only the rule's threads: oversubscribed cores slow SVDs down 30-50x
         with threadpool_limits(limits=smk.threads):
-            step(list(smk.input), smk.output, dict(smk.params))
+            step(smk.input, smk.output, dict(smk.params))
     except InputError as exc:
         log.error("%s", exc)
         sys.exit(1)

@@ -1,0 +1,93 @@
+"""Steps of the P3 robot stage: prior policies, the adaptation experiment, Figure 8, its table."""
+
+from __future__ import annotations
+
+import logging
+
+import torch
+import xarray as xr
+
+from motorloop.io.artifacts import read_artifact, write_artifact, write_table
+from motorloop.steps._common import attrs_for
+
+log = logging.getLogger("motorloop")
+# One intra-op thread: the rules run with threads=1, and a fixed thread count keeps torch's
+# reductions in the same order, so the same seed gives the same figure data.
+torch.set_num_threads(1)
+
+
+def _env(env_params, com_offset=0.0):
+    from motorloop.envs.lift import BlockSpec, LiftEnv
+
+    block = BlockSpec(half_size=tuple(env_params["block_half_size_m"]),
+                      mass=env_params["block_mass_kg"],
+                      torsional_friction=env_params["torsional_friction"])
+    return LiftEnv(block, com_offset=com_offset, obj_range=env_params["obj_range_m"],
+                   start_offset=tuple(env_params["start_offset_m"]),
+                   lift_height=env_params["lift_height_m"],
+                   success_height=env_params["success_height_m"])
+
+
+def train_prior_policies(inputs, outputs, params):
+    """Behaviour-clone the centred and the off-centre prior policy; report their lift rates."""
+    from motorloop.train.prior_policy import train_prior_policies as train
+
+    torch.manual_seed(params["seed"])
+    env_params, p = params["env"], params["priors"]
+    if p["method"] != "behaviour_cloning":
+        from motorloop.errors import InputError
+
+        raise InputError("config", "robot.priors.method",
+                         f"{p['method']!r} is not available; use behaviour_cloning")
+    priors, report = train(
+        _env(env_params), com_offsets=(env_params["com_pre_m"], env_params["com_post_m"]),
+        n_demo_episodes=p["n_demo_episodes"], episode_steps=env_params["episode_steps"],
+        noise_std=p["demo_noise_std"], foreign_fraction=p["foreign_fraction"],
+        bc_steps=p["bc_steps"], n_eval_episodes=p["n_eval_episodes"],
+        batch_size=p["bc_batch_size"], lr=p["bc_lr"], hidden=p["hidden"], seed=params["seed"])
+    log.info("prior lift success rates: %s", report["success_rate"].values.tolist())
+    torch.save([prior.state_dict() for prior in priors], outputs.priors)
+    write_artifact(report, outputs.report, attrs_for("train_prior_policies", params, inputs))
+
+
+def run_robot_adaptation(inputs, outputs, params):
+    """Train the dynamics model with the centred COM, switch it, compare the three updates."""
+    from motorloop.train.adaptation import run_adaptation
+    from motorloop.train.prior_policy import GaussianPolicy
+
+    torch.manual_seed(params["seed"])
+    states = torch.load(inputs[0], weights_only=True)
+    priors = [GaussianPolicy.from_state_dict(state) for state in states]
+    env_params, model, mpc, a = params["env"], params["model"], params["mpc"], params["adaptation"]
+    result = run_adaptation(
+        _env(env_params), priors, com_pre=env_params["com_pre_m"],
+        com_post=env_params["com_post_m"], n_warmup_trials=a["n_warmup_trials"],
+        n_pre_trials=a["n_pre_trials"], n_post_trials=a["n_post_trials"],
+        episode_steps=env_params["episode_steps"], updates_per_trial=a["updates_per_trial"],
+        batch_size=model["batch_size"], lr=model["lr"], hidden=model["hidden"],
+        n_layers=model["n_layers"], buffer_capacity=model["buffer_capacity"],
+        n_candidates=mpc["n_candidates"], horizon=mpc["horizon"],
+        lift_weight=mpc["lift_weight"], arms=a["arms"], replay=a["replay"],
+        reset_optimizer=a["reset_optimizer"], reference_trials=a["reference_trials"],
+        adapt_window=a["adapt_window"], adapt_tolerance=a["adapt_tolerance"],
+        seed=params["seed"])
+    write_artifact(result, outputs[0], attrs_for("run_robot_adaptation", params, inputs))
+
+
+def plot_fig8(inputs, outputs, params):
+    """Figure 8: model error across the switch and |roll| over a trial per controller."""
+    from motorloop.figures.robot import fig8_data, plot_fig8 as draw
+    from motorloop.figures.style import save_figure
+
+    data = fig8_data(read_artifact(inputs[0]))
+    write_artifact(data, outputs.data, attrs_for("plot_fig8", params, inputs))
+    save_figure(draw(data), outputs.png)
+
+
+def tabulate_robot(inputs, outputs, params):
+    """Per controller: error before/after the switch, trials to adapt, mean |roll|."""
+    from motorloop.figures.robot import robot_table
+
+    table = robot_table(read_artifact(inputs.adaptation), read_artifact(inputs.priors))
+    ds = xr.Dataset.from_dataframe(table.reset_index(drop=True).rename_axis("row"))
+    write_table(ds, outputs.csv, outputs.nc, attrs_for("tabulate_robot", params, inputs))

@@ -1,0 +1,67 @@
+# P3 robot (§2.6, §3.4): prior policies, MPC with a learned dynamics model, DTDM model update.
+
+ROBOT = config["robot"]
+ROBOT_CODE = ("steps/robot.py", "envs/lift.py", "train/prior_policy.py", "models/dynamics.py",
+              "train/mpc.py", "train/adaptation.py", "analysis/weibull.py")
+
+
+rule train_prior_policies:
+    output:
+        priors="results/p3_dtdm/robot/priors.pt",
+        report="results/p3_dtdm/robot/priors.nc",
+    log:
+        "results/logs/train_prior_policies/priors.log",
+    params:
+        env=ROBOT["env"],
+        priors=ROBOT["priors"],
+        seed=ROBOT["seed"],
+        code=code_version(*ROBOT_CODE),
+    script:
+        RUN_STEP
+
+
+rule run_robot_adaptation:
+    input:
+        "results/p3_dtdm/robot/priors.pt",
+    output:
+        "results/p3_dtdm/robot/adaptation.nc",
+    log:
+        "results/logs/run_robot_adaptation/adaptation.log",
+    params:
+        env=ROBOT["env"],
+        model=ROBOT["model"],
+        mpc=ROBOT["mpc"],
+        adaptation=ROBOT["adaptation"],
+        seed=ROBOT["seed"],
+        code=code_version(*ROBOT_CODE),
+    script:
+        RUN_STEP
+
+
+rule plot_fig8:
+    input:
+        "results/p3_dtdm/robot/adaptation.nc",
+    output:
+        png="results/p3_dtdm/figures/fig8.png",
+        data="results/p3_dtdm/figures/fig8.nc",
+    log:
+        "results/logs/plot_fig8/fig8.log",
+    params:
+        code=code_version("steps/robot.py", "figures/robot.py", "figures/style.py"),
+    script:
+        RUN_STEP
+
+
+rule tabulate_robot:
+    input:
+        adaptation="results/p3_dtdm/robot/adaptation.nc",
+        priors="results/p3_dtdm/robot/priors.nc",
+    output:
+        csv="results/p3_dtdm/tables/robot.csv",
+        nc="results/p3_dtdm/tables/robot.nc",
+    log:
+        "results/logs/tabulate_robot/robot.log",
+    params:
+        code=code_version("steps/robot.py", "figures/robot.py"),
+    script:
+        RUN_STEP
