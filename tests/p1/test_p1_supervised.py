@@ -1,0 +1,132 @@
+"""Composite loss, pretraining / fine-tuning, checkpoints that resume exactly."""
+
+import numpy as np
+import pytest
+import torch
+
+from motorloop.models.controller import Rollout, build_controller
+from motorloop.tasks.reaching import Timing, center_out_conditions, make_batch
+from motorloop.train.supervised import (
+    LossOptions, LossWeights, TrainOptions, batch_tensors, composite_loss, load_checkpoint,
+    train)
+
+# a tiny, fast task: 8 short centre-out reaches of 5 cm
+CONDS = center_out_conditions(radii=(0.05,), reach_duration_s=0.1)
+TIMING = Timing(target_on_s=(0.02, 0.04), delay_s=(0.03, 0.05), hold_s=0.03)
+
+
+def _sample(rng):
+    return make_batch(CONDS, TIMING, rng, index=rng.integers(0, len(CONDS), 8),
+                      catch_fraction=0.25)
+
+
+def _controller(n_units=10, seed=0, **rnn):
+    return build_controller(n_units=n_units, seed=seed, rnn_options=rnn,
+                            env_options={"feedback_noise": 0.1})
+
+
+def _perfect_rollout(batch):
+    t = lambda x: torch.as_tensor(x, dtype=torch.float32)  # noqa: E731
+    b, n = batch.n_trials, batch.n_steps
+    zeros = torch.zeros(b, n, 6)
+    return Rollout(t(batch.traj), t(batch.vel), zeros, zeros, zeros, None)
+
+
+def test_perfect_tracking_has_zero_tracking_terms():
+    batch = make_batch(CONDS, TIMING, np.random.default_rng(0))
+    _, terms = composite_loss(_perfect_rollout(batch), batch_tensors(batch))
+    for name in ("position", "hold", "trajectory", "velocity", "muscle"):
+        assert float(terms[name]) == pytest.approx(0.0, abs=1e-10), name
+    assert float(terms["jerk"]) > 0  # a min-jerk path still has a second velocity difference
+
+
+def test_loss_terms_known_answers():
+    batch = make_batch(CONDS, TIMING, np.random.default_rng(0))
+    out = _perfect_rollout(batch)
+    out.pos = out.pos + 0.01  # 1 cm off in x and y everywhere
+    out.force_norm = torch.full_like(out.force_norm, 0.5)
+    out.force = torch.full_like(out.force, 200.0)
+    total, terms = composite_loss(out, batch_tensors(batch))
+    assert float(terms["position"]) == pytest.approx(0.01, rel=1e-5)
+    assert float(terms["hold"]) == pytest.approx(0.01, rel=1e-5)
+    assert float(terms["trajectory"]) == pytest.approx(1e-4, rel=1e-4)
+    assert float(terms["muscle"]) == pytest.approx(0.25, rel=1e-6)  # f^2 + 0 change
+    w = LossWeights()
+    expected = sum(getattr(w, k) * float(v) for k, v in terms.items())
+    assert float(total) == pytest.approx(expected, rel=1e-6)
+    _, newton = composite_loss(out, batch_tensors(batch), options=LossOptions(muscle="l1_newton"))
+    assert float(newton["muscle"]) == pytest.approx(200.0)
+
+
+def test_table2_weights_are_the_defaults():
+    w = LossWeights()
+    assert (w.position, w.hold, w.trajectory, w.velocity, w.jerk, w.muscle) == (
+        1e2, 5e2, 1e3, 5e2, 1e3, 1e-2)
+    with pytest.raises(ValueError, match="hold"):
+        LossWeights(hold=-1.0)
+
+
+def test_dale_holds_after_training_steps():
+    ctrl = _controller()
+    train(ctrl, _sample, TrainOptions(n_batches=3, lr=0.05, seed=1))
+    assert ctrl.rnn.dale_violations() == 0
+    w = ctrl.rnn.w_rec.detach()
+    assert (w[:, :8] >= 0).all() and (w[:, 8:] <= 0).all()
+
+
+def test_fine_tuning_changes_the_task_net_only():
+    ctrl = _controller()
+    before = {k: v.clone() for k, v in ctrl.model_state_dict().items()}
+    train(ctrl, _sample, TrainOptions(n_batches=2, lr=1e-2, trainable="task_net", seed=2))
+    after = ctrl.model_state_dict()
+    for name in before:
+        same = torch.equal(before[name], after[name])
+        assert same != name.startswith("task_net."), name
+
+
+def test_resume_from_checkpoint_is_bit_identical(tmp_path):
+    options = TrainOptions(n_batches=4, lr=1e-2, seed=3, checkpoint_every=2)
+    whole = _controller(seed=5)
+    curves_whole = train(whole, _sample, options)
+
+    ckpt = tmp_path / "run.pt"
+    first = _controller(seed=5)
+    train(first, _sample, TrainOptions(n_batches=2, lr=1e-2, seed=3, checkpoint_every=2),
+          checkpoint=ckpt)
+    resumed = _controller(seed=99)  # different init: everything must come from the checkpoint
+    curves_resumed = train(resumed, _sample, options, checkpoint=ckpt)
+
+    for name, tensor in whole.model_state_dict().items():
+        assert torch.equal(tensor, resumed.model_state_dict()[name]), name
+    assert np.array_equal(curves_whole["loss"].values, curves_resumed["loss"].values)
+    assert load_checkpoint(ckpt)["batch"] == 4
+
+
+def test_checkpoint_of_the_wrong_shape_is_a_value_error(tmp_path):
+    ckpt = tmp_path / "n12.pt"
+    train(_controller(n_units=12), _sample, TrainOptions(n_batches=1, seed=0), checkpoint=ckpt)
+    with pytest.raises(ValueError, match="shape"):
+        train(_controller(n_units=10), _sample, TrainOptions(n_batches=2, seed=0), checkpoint=ckpt)
+    with pytest.raises(ValueError, match="shape"):
+        load_checkpoint(ckpt, _controller(n_units=10))
+
+
+def test_unreadable_checkpoint_is_a_value_error(tmp_path):
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not a checkpoint")
+    with pytest.raises(ValueError, match="readable"):
+        load_checkpoint(bad)
+
+
+def test_training_curves_are_a_dataset_over_batches():
+    curves = train(_controller(), _sample, TrainOptions(n_batches=2, seed=0))
+    assert curves.sizes["batch"] == 2
+    for name in ("loss", "loss_position", "loss_hold", "loss_trajectory", "loss_velocity",
+                 "loss_jerk", "loss_muscle", "grad_norm", "wall_s"):
+        assert curves[name].dims == ("batch",) and np.isfinite(curves[name]).all()
+    assert curves.attrs["weight_position"] == 100.0
+
+
+def test_trainable_selection_that_matches_nothing_is_a_value_error():
+    with pytest.raises(ValueError, match="selects no parameter"):
+        train(_controller(), _sample, TrainOptions(n_batches=1, trainable=("nothing",)))
