@@ -4,11 +4,10 @@ import numpy as np
 import pytest
 import torch
 
-from motorloop.envs.arm import N_FEEDBACK
+from motorloop.envs.arm import N_FEEDBACK, ArmEnv
 from motorloop.models.controller import Controller, build_controller
 from motorloop.models.ei_rnn import EIRNN
 from motorloop.models.task_net import TaskNet
-from motorloop.envs.arm import ArmEnv
 from motorloop.tasks.reaching import Timing, center_out_conditions, make_batch
 
 CONDS = center_out_conditions(radii=(0.05,), reach_duration_s=0.1)
@@ -46,7 +45,7 @@ def test_rollout_shapes_and_force_normalisation():
 
 def test_same_generator_seed_same_noisy_rollout():
     ctrl = build_controller(n_units=20, seed=0, env_options={"feedback_noise": 0.1})
-    run = lambda: ctrl.rollout(BATCH.joint0, BATCH.task_input, noise=True,  # noqa: E731
+    run = lambda: ctrl.rollout(BATCH.joint0, BATCH.task_input, noise=True,
                                generator=torch.Generator().manual_seed(7)).pos
     assert torch.equal(run(), run())
 

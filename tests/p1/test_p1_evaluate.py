@@ -8,7 +8,12 @@ from motorloop.analysis.cca import cca_alignment
 from motorloop.models.controller import build_controller
 from motorloop.tasks.reaching import Timing, center_out_conditions
 from motorloop.train.evaluate import (
-    activity, behaviour, check_activity, movement_onset, path_correlation)
+    activity,
+    behaviour,
+    check_activity,
+    movement_onset,
+    path_correlation,
+)
 
 CO = center_out_conditions()
 CO_TIMING = Timing(target_on_s=(0.2, 0.2), delay_s=(0.6, 0.6))

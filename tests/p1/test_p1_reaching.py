@@ -4,9 +4,22 @@ import numpy as np
 import pytest
 
 from motorloop.tasks.reaching import (
-    WORKSPACE, Timing, cartesian_grid, center_out_conditions, double_reach_conditions,
-    forward_kinematics, grid_conditions, in_workspace, inverse_kinematics, joint_grid,
-    make_batch, ordered_pairs, random_conditions, random_points, rtt_conditions)
+    WORKSPACE,
+    Timing,
+    cartesian_grid,
+    center_out_conditions,
+    double_reach_conditions,
+    forward_kinematics,
+    grid_conditions,
+    in_workspace,
+    inverse_kinematics,
+    joint_grid,
+    make_batch,
+    ordered_pairs,
+    random_conditions,
+    random_points,
+    rtt_conditions,
+)
 
 
 @pytest.mark.parametrize("dtheta, count", [(15, 25), (20, 15), (25, 8)])

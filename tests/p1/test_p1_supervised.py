@@ -7,8 +7,14 @@ import torch
 from motorloop.models.controller import Rollout, build_controller
 from motorloop.tasks.reaching import Timing, center_out_conditions, make_batch
 from motorloop.train.supervised import (
-    LossOptions, LossWeights, TrainOptions, batch_tensors, composite_loss, load_checkpoint,
-    train)
+    LossOptions,
+    LossWeights,
+    TrainOptions,
+    batch_tensors,
+    composite_loss,
+    load_checkpoint,
+    train,
+)
 
 # a tiny, fast task: 8 short centre-out reaches of 5 cm
 CONDS = center_out_conditions(radii=(0.05,), reach_duration_s=0.1)
@@ -26,7 +32,7 @@ def _controller(n_units=10, seed=0, **rnn):
 
 
 def _perfect_rollout(batch):
-    t = lambda x: torch.as_tensor(x, dtype=torch.float32)  # noqa: E731
+    t = lambda x: torch.as_tensor(x, dtype=torch.float32)
     b, n = batch.n_trials, batch.n_steps
     zeros = torch.zeros(b, n, 6)
     return Rollout(t(batch.traj), t(batch.vel), zeros, zeros, zeros, None)
@@ -79,8 +85,8 @@ def test_fine_tuning_changes_the_task_net_only():
     before = {k: v.clone() for k, v in ctrl.model_state_dict().items()}
     train(ctrl, _sample, TrainOptions(n_batches=2, lr=1e-2, trainable="task_net", seed=2))
     after = ctrl.model_state_dict()
-    for name in before:
-        same = torch.equal(before[name], after[name])
+    for name, value in before.items():
+        same = torch.equal(value, after[name])
         assert same != name.startswith("task_net."), name
 
 

@@ -84,7 +84,7 @@ class ArmEnv(Environment):
             steps = value / dt
             if value < 0 or abs(steps - round(steps)) > 1e-6:
                 raise ValueError(f"{name} must be a non-negative multiple of dt={dt}, got {value}")
-            delays[name] = int(round(steps))
+            delays[name] = round(steps)
         # MotorNet's own noise stays 0: ours is drawn from a torch.Generator in feedback().
         super().__init__(effector=make_effector(dt), max_ep_duration=max_ep_duration,
                          name="P1Arm26", differentiable=True)

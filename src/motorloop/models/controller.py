@@ -142,7 +142,7 @@ class Controller(nn.Module):
             exc.append(a)
             if record_hidden:
                 hid.append(h)
-        stack = lambda xs: torch.stack(xs, dim=1)  # noqa: E731
+        stack = lambda xs: torch.stack(xs, dim=1)
         force = stack(force)
         return Rollout(stack(pos), stack(vel), force,
                        force / self.env.muscle.max_iso_force.reshape(1, 1, -1), stack(exc),

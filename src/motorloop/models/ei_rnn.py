@@ -75,7 +75,7 @@ class EIRNN(nn.Module):
         _check("n_inputs", n_inputs, isinstance(n_inputs, int) and n_inputs >= 1, "an int >= 1")
         _check("n_outputs", n_outputs, isinstance(n_outputs, int) and n_outputs >= 1,
                "an int >= 1")
-        n_exc = int(round(frac_exc * n_units))
+        n_exc = round(frac_exc * n_units)
         _check("frac_exc", frac_exc, 0 < n_exc < n_units,
                f"such that both populations are non-empty for N={n_units}")
         _check("tau, dt", (tau, dt), 0 < dt <= tau, "0 < dt <= tau")

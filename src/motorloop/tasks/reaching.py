@@ -32,13 +32,14 @@ from motorloop.envs.arm import ArmGeometry
 from motorloop.tasks.minjerk import min_jerk_per_trial
 
 WORKSPACE = (-0.3, 0.3, 0.2, 0.5)  # x_min, x_max, y_min, y_max (m), shoulder at the origin
+DEFAULT_GEOMETRY = ArmGeometry()  # MotorNet arm26 (checked against the effector in the tests)
 
 
 # ---------------------------------------------------------------------------------------------
 # kinematics
 
 
-def forward_kinematics(joints, geometry: ArmGeometry = ArmGeometry()) -> np.ndarray:
+def forward_kinematics(joints, geometry: ArmGeometry = DEFAULT_GEOMETRY) -> np.ndarray:
     """Fingertip position (..., 2) from shoulder and elbow angles (..., 2) in rad."""
     q = np.asarray(joints, dtype=float)
     q1, q12 = q[..., 0], q[..., 0] + q[..., 1]
@@ -46,7 +47,7 @@ def forward_kinematics(joints, geometry: ArmGeometry = ArmGeometry()) -> np.ndar
                      geometry.l1 * np.sin(q1) + geometry.l2 * np.sin(q12)], axis=-1)
 
 
-def inverse_kinematics(xy, geometry: ArmGeometry = ArmGeometry()):
+def inverse_kinematics(xy, geometry: ArmGeometry = DEFAULT_GEOMETRY):
     """Joint angles for fingertip positions, elbow flexed (q2 >= 0) as in arm26.
 
     Returns
@@ -85,7 +86,7 @@ def in_workspace(xy, workspace=WORKSPACE) -> np.ndarray:
 
 
 def joint_grid(dtheta_deg: float, shoulder_range_deg=(10.0, 120.0), elbow_range_deg=(20.0, 140.0),
-               workspace=WORKSPACE, geometry: ArmGeometry = ArmGeometry()):
+               workspace=WORKSPACE, geometry: ArmGeometry = DEFAULT_GEOMETRY):
     """Joint-space grid points inside the workspace (P1 §2.2.2).
 
     Angles ``lo + i * dtheta`` up to ``hi`` (inclusive) for each joint; a point is kept when its
@@ -117,7 +118,7 @@ def joint_grid(dtheta_deg: float, shoulder_range_deg=(10.0, 120.0), elbow_range_
     return q[keep], xy[keep]
 
 
-def cartesian_grid(spacing_m: float, workspace=WORKSPACE, geometry: ArmGeometry = ArmGeometry()):
+def cartesian_grid(spacing_m: float, workspace=WORKSPACE, geometry: ArmGeometry = DEFAULT_GEOMETRY):
     """Cartesian grid points of the workspace that the arm can reach (inverse kinematics).
 
     Raises
@@ -139,7 +140,7 @@ def cartesian_grid(spacing_m: float, workspace=WORKSPACE, geometry: ArmGeometry 
 
 
 def random_points(n: int, rng: np.random.Generator, workspace=WORKSPACE,
-                  geometry: ArmGeometry = ArmGeometry(), max_tries: int = 100):
+                  geometry: ArmGeometry = DEFAULT_GEOMETRY, max_tries: int = 100):
     """``n`` points drawn uniformly in the workspace box, unreachable draws rejected.
 
     Raises
@@ -261,7 +262,7 @@ def _pairs_x_speeds(joints, xy, i, j, speeds, dt, prefix):
 
 def grid_conditions(dtheta_deg: float, speeds=(0.25, 0.4, 0.5), distance_range=(0.05, 0.35),
                     shoulder_range_deg=(10.0, 120.0), elbow_range_deg=(20.0, 140.0),
-                    workspace=WORKSPACE, geometry: ArmGeometry = ArmGeometry(), dt: float = 0.01):
+                    workspace=WORKSPACE, geometry: ArmGeometry = DEFAULT_GEOMETRY, dt: float = 0.01):
     """All ordered pairs of joint-grid points ``distance_range`` apart, at every speed.
 
     The SR training task of P1 (Table 2: the batch is all of these trials). A reach lasts
@@ -274,7 +275,7 @@ def grid_conditions(dtheta_deg: float, speeds=(0.25, 0.4, 0.5), distance_range=(
 
 def cartesian_grid_conditions(spacing_m: float, speeds=(0.25, 0.4, 0.5),
                               distance_range=(0.05, 0.35), workspace=WORKSPACE,
-                              geometry: ArmGeometry = ArmGeometry(), dt: float = 0.01):
+                              geometry: ArmGeometry = DEFAULT_GEOMETRY, dt: float = 0.01):
     """All ordered pairs of a Cartesian grid ``distance_range`` apart (generalisation test)."""
     q, xy = cartesian_grid(spacing_m, workspace, geometry)
     i, j = ordered_pairs(xy, distance_range)
@@ -283,7 +284,7 @@ def cartesian_grid_conditions(spacing_m: float, speeds=(0.25, 0.4, 0.5),
 
 def random_conditions(n: int, rng: np.random.Generator, speeds=(0.25, 0.4, 0.5),
                       distance_range=(0.05, 0.35), workspace=WORKSPACE,
-                      geometry: ArmGeometry = ArmGeometry(), dt: float = 0.01,
+                      geometry: ArmGeometry = DEFAULT_GEOMETRY, dt: float = 0.01,
                       max_tries: int = 1000):
     """``n`` random start/target pairs ``distance_range`` apart; speeds cycle over ``speeds``.
 
@@ -339,7 +340,7 @@ def _rings(centres_joint_deg, radii, intervals_deg, reach_duration_s, workspace,
     for centre_deg in centres_joint_deg:
         for radius in radii:
             for interval in intervals_deg:
-                n_dir = int(round(360.0 / interval))
+                n_dir = round(360.0 / interval)
                 if n_dir < 2 or abs(n_dir * interval - 360.0) > 1e-6:
                     raise ValueError(f"angle interval {interval} deg must divide 360 into >= 2")
                 yield (*_ring(centre_deg, radius, n_dir, workspace, geometry), radius)
@@ -347,7 +348,7 @@ def _rings(centres_joint_deg, radii, intervals_deg, reach_duration_s, workspace,
 
 def center_out_conditions(centres_joint_deg=((38.0, 113.3),), radii=(0.12,), n_directions=8,
                           reach_duration_s: float = 0.4, workspace=WORKSPACE,
-                          geometry: ArmGeometry = ArmGeometry()):
+                          geometry: ArmGeometry = DEFAULT_GEOMETRY):
     """Centre-out reaches: ``n_directions`` targets (45 deg apart for 8) on circles of ``radii``.
 
     CO Single is one centre and one radius; CO Multi 4 centres x 3 radii (P1 §2.2.3). The defaults
@@ -372,7 +373,7 @@ def center_out_conditions(centres_joint_deg=((38.0, 113.3),), radii=(0.12,), n_d
 
 def rtt_conditions(n: int, rng: np.random.Generator, n_targets: int = 3,
                    distance_range=(0.05, 0.15), speed: float = 0.4, workspace=WORKSPACE,
-                   geometry: ArmGeometry = ArmGeometry(), dt: float = 0.01, max_tries: int = 1000):
+                   geometry: ArmGeometry = DEFAULT_GEOMETRY, dt: float = 0.01, max_tries: int = 1000):
     """Random target touch: ``n`` sequences of ``n_targets`` reaches, each ``distance_range``
     from the previous position, inside the workspace and reachable.
 
@@ -411,7 +412,7 @@ def rtt_conditions(n: int, rng: np.random.Generator, n_targets: int = 3,
 
 def double_reach_conditions(centres_joint_deg=((38.0, 113.3),), radii=(0.12,),
                             angle_intervals_deg=(60.0,), reach_duration_s: float = 0.3,
-                            workspace=WORKSPACE, geometry: ArmGeometry = ArmGeometry()):
+                            workspace=WORKSPACE, geometry: ArmGeometry = DEFAULT_GEOMETRY):
     """Double reach: centre -> first target -> second target, both on a ring around the centre.
 
     For each configuration (centre, radius, angular interval) the ring holds ``360 / interval``
@@ -448,7 +449,7 @@ def concat_conditions(parts) -> Conditions:
     return Conditions(parts[0].kind, *(np.concatenate([getattr(p, f) for p in parts])
                                        for f in ("joint0", "start", "targets", "durations",
                                                  "vigor")),
-                      sum((list(p.labels) for p in parts), []))
+                      [label for p in parts for label in p.labels])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -577,7 +578,7 @@ def make_batch(conditions: Conditions, timing: Timing, rng: np.random.Generator,
         raise ValueError(f"n_steps={n_steps} is shorter than the longest trial ({end.max()})")
 
     catch = np.zeros(b, dtype=bool)
-    n_catch = int(round(catch_fraction * b))
+    n_catch = round(catch_fraction * b)
     if n_catch:
         catch[rng.choice(b, n_catch, replace=False)] = True
     targets = np.where(catch[:, None, None], start[:, None, :], shown)

@@ -35,7 +35,7 @@ def _rollout(controller: Controller, conditions: Conditions, timing: Timing, see
             sl = slice(lo, lo + batch_size)
             outs.append(controller.rollout(batch.joint0[sl], batch.task_input[sl], noise=False,
                                            record_hidden=record_hidden))
-    cat = lambda name: (None if getattr(outs[0], name) is None  # noqa: E731
+    cat = lambda name: (None if getattr(outs[0], name) is None
                         else torch.cat([getattr(o, name) for o in outs]).numpy())
     return batch, {n: cat(n) for n in ("pos", "vel", "force", "excitation", "hidden")}
 
@@ -141,7 +141,7 @@ def activity(controller: Controller, conditions: Conditions, timing: Timing, see
     lo_s, hi_s = window_s
     if not (hi_s > lo_s and step_s > 0):
         raise ValueError(f"window_s must be increasing and step_s > 0, got {window_s}, {step_s}")
-    times = lo_s + step_s / 2 + step_s * np.arange(int(round((hi_s - lo_s) / step_s)))
+    times = lo_s + step_s / 2 + step_s * np.arange(round((hi_s - lo_s) / step_s))
     dt = timing.dt
     extra = int(np.ceil(hi_s / dt)) + 2
     batch, out = _rollout(controller, conditions, timing, seed, extra_steps=extra,

@@ -76,7 +76,7 @@ class LossOptions:
 
 def batch_tensors(batch: ReachBatch) -> dict[str, torch.Tensor]:
     """The references and windows of a batch as float tensors."""
-    f = lambda x: torch.as_tensor(np.asarray(x), dtype=torch.float32)  # noqa: E731
+    f = lambda x: torch.as_tensor(np.asarray(x), dtype=torch.float32)
     return {"start": f(batch.start), "goal": f(batch.goal), "traj": f(batch.traj),
             "vel": f(batch.vel), "valid": f(batch.valid), "hold": f(batch.hold),
             "move": f(batch.move), "post": f(batch.post),
