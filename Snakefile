@@ -17,6 +17,7 @@ include: "workflow/rules/analysis.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/dtdm.smk"
 include: "workflow/rules/robot.smk"
+include: "workflow/rules/pretrain.smk"
 
 
 rule all:

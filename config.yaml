@@ -285,3 +285,93 @@ dtdm:
   figures:
     fig6: {bins: [0, 15]}   # FIR bins of the Weibull panels
     fig7: {subjects: null}  # two subjects to show; null = nearest the 25th/75th DTDM percentiles
+
+p1:
+  # P1 (Bu et al. 2026): E/I RNN controllers of MotorNet's arm26, pretrained on reaching and
+  # compared with the monkey recordings. Every model of the stage: motorloop.train.p1_variants.
+  seed: 0
+  model:
+    n_units: 100
+    frac_exc: 0.8
+    tau_s: 0.05
+    dt_s: 0.01
+    sigma_rec: 0.15
+    # The paper's text writes sqrt(2/alpha) ("song"); the authors' code uses sqrt(2 alpha)
+    # ("authors"). With "song" and feedback noise 0.10 SR Dense plateaus at 8.6-9.6 cm.
+    noise_scaling: authors
+    feedback_noise: 0.01      # paper 0.10 (authors' code 0.01)
+    spectral_radius: 1.5
+    # Paper 0.6: every muscle starts at excitation 0.98, the arm pins at its joint limits and
+    # no loss term has a gradient. -5 (MotorNet's policy default) starts the arm relaxed.
+    b_out_init: -5.0
+    h0_std: 0.1
+    enforce_dale: true
+    task_hidden: 64
+    task_outputs: 12
+  tasks:
+    speeds_m_s: [0.25, 0.4, 0.5]          # motor-vigor inputs (mean reach speed)
+    distance_range_m: [0.05, 0.35]
+    shoulder_range_deg: [10.0, 120.0]     # authors' code; gives 25/15/8 grid points
+    elbow_range_deg: [20.0, 140.0]
+    densities: {dense: 15.0, moderate: 20.0, sparse: 25.0}   # joint-grid step dtheta (deg)
+    catch_fraction: 0.1
+    timing: {target_on_s: [0.1, 0.3], delay_s: [0.3, 0.6], hold_s: 0.1}
+    co_single: {centres_joint_deg: [[38.0, 113.3]], radii_m: [0.12], n_directions: 8, reach_s: 0.4}
+    co_multi:
+      centres_joint_deg: [[38.0, 113.3], [55.0, 105.0], [30.0, 110.0], [45.0, 120.0]]
+      radii_m: [0.06, 0.08, 0.10]
+      n_directions: 8
+      reach_s: 0.4
+    rtt: {n_targets: 3, distance_range_m: [0.05, 0.15], speed_m_s: 0.4, gap_s: 0.0}
+    dr_single: {centres_joint_deg: [[38.0, 113.3]], radii_m: [0.12], angle_intervals_deg: [60.0],
+                reach_s: 0.3}
+    dr_multi:   # 2 centres x 2 radii x 4 intervals = 16 configurations
+      centres_joint_deg: [[38.0, 113.3], [55.0, 105.0]]
+      radii_m: [0.08, 0.12]
+      angle_intervals_deg: [45.0, 60.0, 90.0, 120.0]
+      reach_s: 0.3
+  training:
+    lr: 1.0e-3                # paper 1e-4 (1e-3 is the fastest stable step here)
+    grad_clip: 1.0
+    checkpoint_every: 25
+    position_window: after_movement
+    muscle_loss: l2
+    # Table 2: loss weights per task column
+    weights:
+      sr: {position: 1.0e+2, hold: 5.0e+2, trajectory: 1.0e+3, velocity: 5.0e+2, jerk: 1.0e+3, muscle: 1.0e-2}
+      co: {position: 1.0e+2, hold: 5.0e+2, trajectory: 1.0e+3, velocity: 5.0e+2, jerk: 1.0e+3, muscle: 1.0e-2}
+      rtt: {position: 1.0e+2, hold: 0.0, trajectory: 0.0, velocity: 1.0e+2, jerk: 1.0e+4, muscle: 1.0e-2}
+      dr: {position: 1.0e+2, hold: 3.0e+2, trajectory: 1.0e+3, velocity: 5.0e+2, jerk: 1.0e+1, muscle: 1.0e-2}
+    # batches and batch size per task (paper: 20 000 SR/CO, 5 000 RTT, 10 000 DR; all grid
+    # trials, 80 / 960 CO single / multi, 128 RTT, 30 DR)
+    tasks:
+      grid: {n_batches: 40, batch_size: 32}
+      co_single: {n_batches: 40, batch_size: 32}
+      co_multi: {n_batches: 40, batch_size: 48}
+      rtt: {n_batches: 20, batch_size: 32}
+      dr_single: {n_batches: 20, batch_size: 30}
+      dr_multi: {n_batches: 20, batch_size: 30}
+  # Models that start from a committed checkpoint this workflow trained at a larger scale (see
+  # workflow/checkpoints/p1/README.md) and train `pretrained_batches` more.
+  # use_pretrained: false trains them here from scratch instead.
+  use_pretrained: true
+  pretrained:
+    sr_dense: workflow/checkpoints/p1/sr_dense.pt
+    sr_moderate: workflow/checkpoints/p1/sr_moderate.pt
+    sr_sparse: workflow/checkpoints/p1/sr_sparse.pt
+  pretrained_batches: 0
+  sizes: [50, 100, 200]       # Fig. 5 model sizes
+  n_seeds: 2                  # Table 4 (paper: 10)
+  evaluation:
+    n_random: 200               # held-out random reaches
+    cartesian_spacing_m: 0.1
+    # test trials start 1 s before GO so that the recorded windows fit before movement onset
+    timing: {target_on_s: [1.0, 1.0], delay_s: [0.45, 0.45], hold_s: 0.3}
+    # activity windows around the first movement onset, as the recordings are preprocessed
+    windows_s: {co: [-0.5, 0.5], dr: [-1.3, 1.0]}
+    step_s: 0.01
+    onset_threshold: 0.1        # movement onset: speed above this fraction of the peak
+    rtt_sequences: 16
+    # the recorded DR conditions: 8 first targets, second target +-90 deg on the same ring
+    dr_conditions: {centre_joint_deg: [38.0, 113.3], radius_m: 0.08, n_directions: 8,
+                    separations_deg: [90.0, -90.0], reach_s: 0.3}

@@ -29,3 +29,23 @@ robot:
   mpc: {n_candidates: 100}
   adaptation: {n_warmup_trials: 4, n_pre_trials: 4, n_post_trials: 4, updates_per_trial: 10,
                reference_trials: 2, adapt_window: 2}
+p1:
+  model: {n_units: 20}
+  tasks:
+    densities: {dense: 25.0, moderate: 30.0, sparse: 35.0}
+    co_multi: {centres_joint_deg: [[38.0, 113.3], [55.0, 105.0]], radii_m: [0.08, 0.12],
+               n_directions: 8, reach_s: 0.4}
+    dr_multi: {centres_joint_deg: [[38.0, 113.3]], radii_m: [0.08, 0.12],
+               angle_intervals_deg: [90.0, 120.0], reach_s: 0.3}
+  training:
+    checkpoint_every: 2
+    tasks:
+      grid: {n_batches: 3, batch_size: 8}
+      co_single: {n_batches: 3, batch_size: 8}
+      co_multi: {n_batches: 3, batch_size: 8}
+      rtt: {n_batches: 3, batch_size: 8}
+      dr_single: {n_batches: 3, batch_size: 8}
+      dr_multi: {n_batches: 3, batch_size: 8}
+  use_pretrained: false
+  sizes: [10, 20, 30]
+  evaluation: {n_random: 20, cartesian_spacing_m: 0.2, rtt_sequences: 4}

@@ -5,7 +5,7 @@ description: >
   and profiles/paper.yaml overlay it. Unknown keys are errors, so a typo cannot pass silently.
 type: object
 additionalProperties: false
-required: [seed, device, data, synth, preprocess, analysis, lift_filter, figures, dtdm, robot]
+required: [seed, device, data, synth, preprocess, analysis, lift_filter, figures, dtdm, robot, p1]
 
 $defs:
   epoch:
@@ -18,6 +18,52 @@ $defs:
     items: {type: number}
     minItems: 2
     maxItems: 2
+  joint_centres:
+    type: array
+    minItems: 1
+    description: centres as [shoulder, elbow] joint angles (deg)
+    items: {type: array, items: {type: number}, minItems: 2, maxItems: 2}
+  positive_list:
+    type: array
+    minItems: 1
+    items: {type: number, exclusiveMinimum: 0}
+  loss_weights:
+    type: object
+    additionalProperties: false
+    description: weights of the composite loss terms (one Table 2 column)
+    required: [position, hold, trajectory, velocity, jerk, muscle]
+    properties:
+      position: {type: number, minimum: 0, description: L1 distance to the target after each reach}
+      hold: {type: number, minimum: 0, description: L1 distance to the start before GO}
+      trajectory: {type: number, minimum: 0, description: MSE to the minimum-jerk position}
+      velocity: {type: number, minimum: 0, description: MSE to the minimum-jerk velocity}
+      jerk: {type: number, minimum: 0, description: squared second difference of the velocity}
+      muscle: {type: number, minimum: 0, description: squared forces and force changes}
+  training_block:
+    type: object
+    additionalProperties: false
+    required: [n_batches, batch_size]
+    properties:
+      n_batches: {type: integer, minimum: 0, description: optimiser steps}
+      batch_size: {type: [integer, "null"], minimum: 1, description: "trials per batch; null = every condition once (SR: all grid trials)"}
+  co_layout:
+    type: object
+    additionalProperties: false
+    required: [centres_joint_deg, radii_m, n_directions, reach_s]
+    properties:
+      centres_joint_deg: {$ref: "#/$defs/joint_centres"}
+      radii_m: {$ref: "#/$defs/positive_list", description: target distances from the centre (m)}
+      n_directions: {type: integer, minimum: 2, description: targets per ring}
+      reach_s: {type: number, exclusiveMinimum: 0, description: reach duration (s)}
+  dr_layout:
+    type: object
+    additionalProperties: false
+    required: [centres_joint_deg, radii_m, angle_intervals_deg, reach_s]
+    properties:
+      centres_joint_deg: {$ref: "#/$defs/joint_centres"}
+      radii_m: {$ref: "#/$defs/positive_list", description: ring radii (m)}
+      angle_intervals_deg: {$ref: "#/$defs/positive_list", description: "angle between neighbouring targets; divides 360"}
+      reach_s: {type: number, exclusiveMinimum: 0, description: duration of each of the two reaches (s)}
   session_counts:
     type: object
     additionalProperties: false
@@ -467,3 +513,133 @@ properties:
                 maxItems: 2
                 default: null
                 description: two subjects shown; null = those nearest the 25th and 75th percentiles of the DTDM error
+  p1:
+    type: object
+    additionalProperties: false
+    description: P1 (Bu et al. 2026) pretrained E/I RNN controllers of MotorNet's arm26.
+    required: [seed, model, tasks, training, pretrained, sizes, n_seeds, evaluation]
+    properties:
+      seed: {type: integer, minimum: 0, description: base seed of every model's weights and batches}
+      model:
+        type: object
+        additionalProperties: false
+        description: E/I RNN, task net and arm (P1 §2.1, Table 1)
+        properties:
+          n_units: {type: integer, minimum: 10, default: 100, description: RNN units N (80 % E)}
+          frac_exc: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.8}
+          tau_s: {type: number, exclusiveMinimum: 0, default: 0.05, description: unit time constant (s)}
+          dt_s: {type: number, exclusiveMinimum: 0, default: 0.01, description: Euler step of RNN and arm (s)}
+          sigma_rec: {type: number, minimum: 0, default: 0.15, description: recurrent noise sd in training}
+          noise_scaling: {type: string, enum: [song, authors], default: song, description: "sqrt(2/alpha) (paper) or sqrt(2 alpha) (authors' code)"}
+          feedback_noise: {type: number, minimum: 0, default: 0.1, description: feedback noise sd in training}
+          spectral_radius: {type: number, exclusiveMinimum: 0, default: 1.5, description: radius W_rec is rescaled to at init}
+          b_out_init: {type: number, default: 0.6, description: initial readout bias}
+          h0_std: {type: number, minimum: 0, default: 0.1, description: sd of the initial state in training}
+          enforce_dale: {type: boolean, default: true, description: "project onto Dale's law after every step (false: at init only, as the authors' code)"}
+          task_hidden: {type: integer, minimum: 1, default: 64, description: task-net hidden units}
+          task_outputs: {type: integer, minimum: 1, default: 12, description: task-net outputs into the RNN}
+      tasks:
+        type: object
+        additionalProperties: false
+        description: reaching tasks (P1 §2.2)
+        properties:
+          speeds_m_s: {$ref: "#/$defs/positive_list", default: [0.25, 0.4, 0.5], description: motor-vigor levels (mean reach speed)}
+          distance_range_m: {$ref: "#/$defs/range", default: [0.05, 0.35], description: start-target distances kept (m)}
+          shoulder_range_deg: {$ref: "#/$defs/range", default: [10.0, 120.0]}
+          elbow_range_deg: {$ref: "#/$defs/range", default: [20.0, 140.0]}
+          densities:
+            type: object
+            description: "SR model name suffix -> joint-grid step (deg); must include dense"
+            additionalProperties: {type: number, exclusiveMinimum: 0}
+            default: {dense: 15.0, moderate: 20.0, sparse: 25.0}
+          catch_fraction: {type: number, minimum: 0, maximum: 1, default: 0.1, description: trials without GO}
+          timing:
+            type: object
+            additionalProperties: false
+            properties:
+              target_on_s: {$ref: "#/$defs/range", default: [0.1, 0.3], description: target onset range (s)}
+              delay_s: {$ref: "#/$defs/range", default: [0.3, 0.6], description: target-to-GO delay range (s)}
+              hold_s: {type: number, minimum: 0, default: 0.1, description: hold after the last reach (s)}
+          co_single: {$ref: "#/$defs/co_layout"}
+          co_multi: {$ref: "#/$defs/co_layout"}
+          rtt:
+            type: object
+            additionalProperties: false
+            properties:
+              n_targets: {type: integer, minimum: 1, default: 3}
+              distance_range_m: {$ref: "#/$defs/range", default: [0.05, 0.15]}
+              speed_m_s: {type: number, exclusiveMinimum: 0, default: 0.4}
+              gap_s: {type: number, minimum: 0, default: 0.0, description: pause between reaches (s)}
+          dr_single: {$ref: "#/$defs/dr_layout"}
+          dr_multi: {$ref: "#/$defs/dr_layout"}
+      training:
+        type: object
+        additionalProperties: false
+        description: Adam with gradient clipping and the composite loss (P1 §2.2.4, Table 2)
+        properties:
+          lr: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
+          grad_clip: {type: number, exclusiveMinimum: 0, default: 1.0}
+          checkpoint_every: {type: integer, minimum: 1, default: 25, description: batches between checkpoints (resume after interruption)}
+          position_window: {type: string, enum: [after_movement, after_go], default: after_movement}
+          muscle_loss: {type: string, enum: [l2, l1_newton], default: l2}
+          weights:
+            type: object
+            additionalProperties: false
+            required: [sr, co, rtt, dr]
+            properties:
+              sr: {$ref: "#/$defs/loss_weights"}
+              co: {$ref: "#/$defs/loss_weights"}
+              rtt: {$ref: "#/$defs/loss_weights"}
+              dr: {$ref: "#/$defs/loss_weights"}
+          tasks:
+            type: object
+            additionalProperties: false
+            required: [grid, co_single, co_multi, rtt, dr_single, dr_multi]
+            properties:
+              grid: {$ref: "#/$defs/training_block"}
+              co_single: {$ref: "#/$defs/training_block"}
+              co_multi: {$ref: "#/$defs/training_block"}
+              rtt: {$ref: "#/$defs/training_block"}
+              dr_single: {$ref: "#/$defs/training_block"}
+              dr_multi: {$ref: "#/$defs/training_block"}
+      use_pretrained: {type: boolean, default: false, description: "start the models of `pretrained` from their checkpoints (false: train them here)"}
+      pretrained:
+        type: object
+        description: model name -> checkpoint it starts from (trained by this workflow at a larger scale)
+        additionalProperties: {type: string}
+        default: {}
+      pretrained_batches: {type: integer, minimum: 0, default: 0, description: batches trained on top of a pretrained checkpoint}
+      sizes: {type: array, items: {type: integer, minimum: 10}, minItems: 1, default: [50, 100, 200], description: model sizes of Fig 5}
+      n_seeds: {type: integer, minimum: 2, default: 10, description: fine-tuning seeds per RTT row (Table 4)}
+      evaluation:
+        type: object
+        additionalProperties: false
+        description: noise-free test rollouts
+        properties:
+          n_random: {type: integer, minimum: 1, default: 200, description: held-out random reaches}
+          cartesian_spacing_m: {type: number, exclusiveMinimum: 0, default: 0.1}
+          timing:
+            type: object
+            additionalProperties: false
+            properties:
+              target_on_s: {$ref: "#/$defs/range", default: [1.0, 1.0]}
+              delay_s: {$ref: "#/$defs/range", default: [0.45, 0.45]}
+              hold_s: {type: number, minimum: 0, default: 0.3}
+          windows_s:
+            type: object
+            additionalProperties: false
+            properties:
+              co: {$ref: "#/$defs/range", default: [-0.5, 0.5]}
+              dr: {$ref: "#/$defs/range", default: [-1.3, 1.0]}
+          step_s: {type: number, exclusiveMinimum: 0, default: 0.01}
+          onset_threshold: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}
+          rtt_sequences: {type: integer, minimum: 2, default: 16}
+          dr_conditions:
+            type: object
+            additionalProperties: false
+            properties:
+              centre_joint_deg: {type: array, items: {type: number}, minItems: 2, maxItems: 2, default: [38.0, 113.3]}
+              radius_m: {type: number, exclusiveMinimum: 0, default: 0.08}
+              n_directions: {type: integer, minimum: 2, default: 8}
+              separations_deg: {type: array, items: {type: number}, minItems: 1, default: [90.0, -90.0]}
+              reach_s: {type: number, exclusiveMinimum: 0, default: 0.3}

@@ -15,10 +15,10 @@ from types import ModuleType
 from threadpoolctl import threadpool_limits
 
 from motorloop.errors import InputError
-from motorloop.steps import data, neural, p3, robot
+from motorloop.steps import data, neural, p1, p3, robot
 
 log = logging.getLogger("motorloop")
-STAGES: tuple[ModuleType, ...] = (data, neural, p3, robot)
+STAGES: tuple[ModuleType, ...] = (data, neural, p1, p3, robot)
 
 
 def _steps() -> dict:

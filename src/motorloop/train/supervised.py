@@ -185,14 +185,16 @@ def batch_streams(seed: int, batch: int) -> tuple[np.random.Generator, torch.Gen
 
 
 def save_checkpoint(path, controller: Controller, optimizer, batch: int, curves: dict,
-                    options: TrainOptions) -> None:
-    """Write a checkpoint atomically (temporary file + rename)."""
+                    options: TrainOptions, meta: dict | None = None) -> None:
+    """Write a checkpoint atomically (temporary file + rename); ``meta`` is kept as given
+    (e.g. the model and task settings, so a later run can check it continues the same model)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     state = {"format": CHECKPOINT_FORMAT, "model": controller.model_state_dict(),
              "optimizer": optimizer.state_dict(), "batch": int(batch),
              "seed": int(options.seed), "torch_rng": torch.get_rng_state(),
-             "curves": {k: [float(x) for x in v] for k, v in curves.items()}}
+             "curves": {k: [float(x) for x in v] for k, v in curves.items()},
+             "meta": dict(meta or {})}
     tmp = path.with_name(f".{path.name}.tmp")
     torch.save(state, tmp)
     os.replace(tmp, path)
@@ -240,7 +242,8 @@ def curves_dataset(curves: dict, attrs: dict | None = None) -> xr.Dataset:
 def train(controller: Controller, sample_batch: Callable[[np.random.Generator], ReachBatch],
           options: TrainOptions, weights: LossWeights = LossWeights(),
           loss_options: LossOptions = LossOptions(), checkpoint: str | os.PathLike | None = None,
-          on_batch: Callable[[int, dict], None] | None = None) -> xr.Dataset:
+          on_batch: Callable[[int, dict], None] | None = None,
+          meta: dict | None = None) -> xr.Dataset:
     """Train ``controller`` for ``options.n_batches`` batches (resuming from ``checkpoint``).
 
     Parameters
@@ -256,6 +259,8 @@ def train(controller: Controller, sample_batch: Callable[[np.random.Generator], 
         run starts, training resumes from it.
     on_batch : callable, optional
         Called as ``on_batch(batch_number, record)`` after each batch (progress bars, tests).
+    meta : dict, optional
+        Stored in every checkpoint (:func:`save_checkpoint`).
 
     Returns
     -------
@@ -306,7 +311,7 @@ def train(controller: Controller, sample_batch: Callable[[np.random.Generator], 
             on_batch(k, record)
         if checkpoint is not None and ((k + 1) % options.checkpoint_every == 0
                                        or k + 1 == options.n_batches):
-            save_checkpoint(checkpoint, controller, optimizer, k + 1, curves, options)
+            save_checkpoint(checkpoint, controller, optimizer, k + 1, curves, options, meta)
     return curves_dataset(curves, {"lr": options.lr, "seed": options.seed,
                                    "trainable": str(options.trainable),
                                    **{f"weight_{k}": v for k, v in asdict(weights).items()},

@@ -1,0 +1,154 @@
+"""Every P1 model of the workflow, by name: its task, what it starts from and what it trains.
+
+The rules expand their wildcards from :func:`model_specs`, so the list of models lives in one
+place and follows the config (the densities, the model sizes of Fig. 5, the number of seeds of
+Table 4). This module imports no torch: the Snakefile reads it at start-up.
+
+Names and roles (P1 §2.2.4, Table 2):
+
+- ``sr_<density>``: pretraining ("growing up") on the joint-space grid, all parameters;
+- ``sr_dense_n<N>``: the same at another model size (Fig. 5);
+- ``co_single``, ``co_multi``: centre-out from scratch (baselines of Table 3);
+- ``co_tuned``: SR Dense with its task net fine-tuned on centre-out (RNN frozen);
+- ``rtt_sr_<density>_s<k>``, ``rtt_scratch_s<k>``: random target touch, fine-tuned from an SR
+  model or from scratch, seed ``k`` (Table 4);
+- ``dr_<single|multi>_sr``, ``dr_<single|multi>_scratch``: double reach, fine-tuned from SR
+  Dense (a new 6-input task net) or from scratch (Fig. 7);
+- ``co_from_dr``: reverse transfer, the DR Multi scratch RNN with a new task net tuned on CO.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# the Table 2 column (loss weights) of each training task
+TASK_FAMILY = {"grid": "sr", "co_single": "co", "co_multi": "co", "rtt": "rtt",
+               "dr_single": "dr", "dr_multi": "dr"}
+# the task whose activity is compared with the monkeys (the recorded task of that name)
+COMPARISON_TASK = {"sr": "co", "co": "co", "rtt": "rtt", "dr": "dr"}
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """One trained model.
+
+    Attributes
+    ----------
+    name : str
+    task : str
+        ``grid`` or a key of :data:`TASK_FAMILY`.
+    density : str or None
+        The grid density of ``grid`` tasks.
+    parent : str or None
+        The model whose RNN (and task net, where its shape fits) this one starts from.
+    trainable : str
+        ``all`` or ``task_net``.
+    n_units : int
+    seed : int
+        Seed of the initial weights and of the batch stream.
+    family : str
+        The model family of the family-level statistics (``SR``, ``CO``, ``RTT``, ``DR``).
+    """
+
+    name: str
+    task: str
+    density: str | None
+    parent: str | None
+    trainable: str
+    n_units: int
+    seed: int
+    family: str
+
+    @property
+    def loss_key(self) -> str:
+        """The Table 2 column of this model's task (``sr``, ``co``, ``rtt`` or ``dr``)."""
+        return TASK_FAMILY[self.task]
+
+    @property
+    def comparison_task(self) -> str:
+        """The recorded task this model's activity is compared with (co, rtt or dr)."""
+        return COMPARISON_TASK[self.loss_key]
+
+    @property
+    def n_task_inputs(self) -> int:
+        return 6 if self.task.startswith("dr") else 4
+
+
+def model_specs(p1: dict) -> dict[str, ModelSpec]:
+    """All models of a ``p1`` config block, parents before children.
+
+    Parameters
+    ----------
+    p1 : dict
+        The validated ``config["p1"]``: uses ``seed``, ``model.n_units``, ``tasks.densities``,
+        ``sizes`` and ``n_seeds``.
+    """
+    base_seed, n_units = int(p1["seed"]), int(p1["model"]["n_units"])
+    densities = list(p1["tasks"]["densities"])
+    specs: dict[str, ModelSpec] = {}
+
+    def add(name, task, parent=None, trainable="all", units=n_units, seed=base_seed,
+            family="SR", density=None):
+        if parent is not None and parent not in specs:
+            raise ValueError(f"model {name}: parent {parent} is not defined")
+        specs[name] = ModelSpec(name, task, density, parent, trainable, units, seed, family)
+
+    for density in densities:
+        add(f"sr_{density}", "grid", density=density)
+    if "dense" not in densities:
+        raise ValueError("p1.tasks.densities must include 'dense' (the reference SR model)")
+    for size in p1["sizes"]:
+        if int(size) != n_units:
+            add(f"sr_dense_n{int(size)}", "grid", units=int(size), density="dense")
+    add("co_single", "co_single", family="CO")
+    add("co_multi", "co_multi", family="CO")
+    add("co_tuned", "co_single", parent="sr_dense", trainable="task_net", family="SR")
+    for k in range(int(p1["n_seeds"])):
+        for density in densities:
+            add(f"rtt_sr_{density}_s{k}", "rtt", parent=f"sr_{density}", trainable="task_net",
+                seed=base_seed + k, family="SR")
+        add(f"rtt_scratch_s{k}", "rtt", seed=base_seed + k, family="RTT")
+    for variant in ("single", "multi"):
+        add(f"dr_{variant}_sr", f"dr_{variant}", parent="sr_dense", trainable="task_net",
+            family="SR")
+        add(f"dr_{variant}_scratch", f"dr_{variant}", family="DR")
+    add("co_from_dr", "co_single", parent="dr_multi_scratch", trainable="task_net", family="DR")
+    return specs
+
+
+def table3_models(p1: dict) -> list[str]:
+    """Rows of Table 3 after the Monkey row: SR models by density, then CO Multi and Single."""
+    return [f"sr_{d}" for d in p1["tasks"]["densities"]] + ["co_multi", "co_single"]
+
+
+def size_models(p1: dict) -> list[str]:
+    """The SR Dense models of Fig. 5, by size."""
+    n_units = int(p1["model"]["n_units"])
+    return [("sr_dense" if int(n) == n_units else f"sr_dense_n{int(n)}")
+            for n in sorted({*map(int, p1["sizes"]), n_units})]
+
+
+def rtt_models(p1: dict) -> dict[str, list[str]]:
+    """The RTT models of Table 4 by row: each SR density and scratch, one model per seed."""
+    seeds = range(int(p1["n_seeds"]))
+    rows = {f"sr_{d}": [f"rtt_sr_{d}_s{k}" for k in seeds] for d in p1["tasks"]["densities"]}
+    rows["scratch"] = [f"rtt_scratch_s{k}" for k in seeds]
+    return rows
+
+
+def dr_models() -> list[str]:
+    """The double-reach models (fine-tuned from SR Dense, and from scratch)."""
+    return ["dr_single_sr", "dr_multi_sr", "dr_single_scratch", "dr_multi_scratch"]
+
+
+def task_settings(spec: ModelSpec, tasks: dict) -> dict:
+    """The part of ``p1.tasks`` that a model's training reads (a rule parameter, so that editing
+    one task's settings retrains exactly the models of that task)."""
+    if spec.task == "grid":
+        keys = ("speeds_m_s", "distance_range_m", "shoulder_range_deg", "elbow_range_deg",
+                "catch_fraction", "timing")
+        return {**{k: tasks[k] for k in keys},
+                "densities": {spec.density: tasks["densities"][spec.density]}}
+    if spec.task.startswith("co"):
+        return {k: tasks[k] for k in (spec.task, "catch_fraction", "timing")}
+    return {k: tasks[k] for k in (spec.task, "timing")}
