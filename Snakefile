@@ -32,3 +32,4 @@ rule all:
         P3_TARGETS,
         "results/p3_dtdm/figures/fig8.png",
         "results/p3_dtdm/tables/robot.csv",
+        P1_TARGETS,

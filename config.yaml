@@ -195,7 +195,7 @@ robot:
     success_height_m: 0.05                     # subjects lift 5 cm
     episode_steps: 30
   priors:
-    method: behaviour_cloning                  # paper: DDPG + HER (not yet available)
+    method: behaviour_cloning                  # paper: ddpg_her (profiles/paper.yaml)
     n_demo_episodes: 80
     demo_noise_std: 0.1
     foreign_fraction: 0.3
@@ -204,6 +204,23 @@ robot:
     bc_lr: 1.0e-3
     hidden: 128
     n_eval_episodes: 20
+    ddpg_her:                                  # used by method ddpg_her only; schema defaults
+      total_timesteps: 1000000
+      learning_starts: 1000
+      learning_rate: 1.0e-3
+      buffer_size: 1000000
+      batch_size: 256
+      gamma: 0.95
+      tau: 0.05
+      train_freq_episodes: 2
+      gradient_steps: 40
+      n_sampled_goal: 4
+      goal_selection_strategy: future
+      action_noise_std: 0.2
+      net_arch: [256, 256, 256]
+      distance_threshold_m: 0.05
+      roll_tolerance_deg: 5.0
+      norm_episodes: 10
   model: {hidden: 256, n_layers: 3, lr: 1.0e-3, batch_size: 256, buffer_capacity: 1000000}
   mpc: {n_candidates: 500, horizon: 15, lift_weight: 0.5}   # lift_weight 0 = pure |roll| cost
   adaptation:

@@ -1,8 +1,8 @@
 # P3 robot (§2.6, §3.4): prior policies, MPC with a learned dynamics model, DTDM model update.
 
 ROBOT = config["robot"]
-ROBOT_CODE = ("steps/robot.py", "envs/lift.py", "train/prior_policy.py", "models/dynamics.py",
-              "train/mpc.py", "train/adaptation.py", "analysis/weibull.py")
+ROBOT_CODE = ("steps/robot.py", "envs/lift.py", "train/prior_policy.py", "train/ddpg_her.py",
+              "models/dynamics.py", "train/mpc.py", "train/adaptation.py", "analysis/weibull.py")
 
 
 rule train_prior_policies:

@@ -330,7 +330,7 @@ properties:
         additionalProperties: false
         description: the two stochastic prior policies (centred / off-centre)
         properties:
-          method: {type: string, enum: [behaviour_cloning], description: how the priors are trained (SPEC decision; DDPG+HER to come)}
+          method: {type: string, enum: [behaviour_cloning, ddpg_her], description: "how the priors are trained: behaviour_cloning (SPEC decision, default and tiny profiles) or ddpg_her (the paper's DDPG + HER, stable-baselines3; settings in ddpg_her)"}
           n_demo_episodes: {type: integer, minimum: 1}
           demo_noise_std: {type: number, minimum: 0}
           foreign_fraction: {type: number, minimum: 0, maximum: 1, description: demonstrations starting from the other prior's grasp}
@@ -339,6 +339,32 @@ properties:
           bc_lr: {type: number, exclusiveMinimum: 0}
           hidden: {type: integer, minimum: 1}
           n_eval_episodes: {type: integer, minimum: 1}
+          ddpg_her:
+            type: object
+            additionalProperties: false
+            default: {}
+            description: >
+              DDPG + HER (method ddpg_her, stable-baselines3 DDPG and HerReplayBuffer) on the lift
+              as a goal task: reach the block lifted straight up with no roll. Defaults are the
+              paper profile's: OpenAI baselines' HER defaults (the paper's "defaults"), gamma from
+              the SB3 zoo's Fetch settings.
+            properties:
+              total_timesteps: {type: integer, minimum: 1, default: 1000000, description: environment steps per prior (pick-and-place needs about 1e6)}
+              learning_starts: {type: integer, minimum: 1, default: 1000, description: "random-action steps before the first update (>= episode_steps)"}
+              learning_rate: {type: number, exclusiveMinimum: 0, default: 1.0e-3, description: Adam step size of actor and critic (baselines 1e-3)}
+              buffer_size: {type: integer, minimum: 1, default: 1000000, description: replay capacity in transitions (baselines 1e6)}
+              batch_size: {type: integer, minimum: 1, default: 256, description: transitions per update (baselines 256)}
+              gamma: {type: number, minimum: 0, maximum: 1, default: 0.95, description: discount (SB3 zoo Fetch + HER 0.95)}
+              tau: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.05, description: soft target update (baselines polyak 0.95)}
+              train_freq_episodes: {type: integer, minimum: 1, default: 2, description: episodes between updates (baselines 2 rollouts per cycle)}
+              gradient_steps: {type: integer, minimum: 1, default: 40, description: gradient steps per update (baselines n_batches 40)}
+              n_sampled_goal: {type: integer, minimum: 1, default: 4, description: relabelled goals per transition (baselines replay_k 4)}
+              goal_selection_strategy: {type: string, enum: [future, final, episode], default: future, description: where HER takes its goals from (baselines future)}
+              action_noise_std: {type: number, exclusiveMinimum: 0, default: 0.2, description: "sd of the Gaussian exploration noise (baselines noise_eps 0.2); also the prior's std under MPC"}
+              net_arch: {type: array, items: {type: integer, minimum: 1}, minItems: 1, default: [256, 256, 256], description: hidden widths of actor and critic (baselines 3 x 256)}
+              distance_threshold_m: {type: number, exclusiveMinimum: 0, default: 0.05, description: goal position tolerance (FetchPickAndPlace 0.05 m)}
+              roll_tolerance_deg: {type: number, exclusiveMinimum: 0, default: 5.0, description: goal roll tolerance (the subjects' error cue 5 deg)}
+              norm_episodes: {type: integer, minimum: 1, default: 10, description: random-action episodes whose states standardise the networks' input}
       model:
         type: object
         additionalProperties: false

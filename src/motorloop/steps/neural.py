@@ -8,7 +8,7 @@ import numpy as np
 
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
-from motorloop.steps._common import attrs_for
+from motorloop.steps._common import across_subject_means, attrs_for
 
 log = logging.getLogger("motorloop")
 
@@ -16,7 +16,8 @@ log = logging.getLogger("motorloop")
 def preprocess_session(inputs, outputs, params):
     """NWB session -> condition-averaged, normalised rates (condition, time, unit)."""
     from motorloop.io.nwb import read_nwb_session
-    from motorloop.preprocess.spikes import PreprocessOptions, preprocess_session as run
+    from motorloop.preprocess.spikes import PreprocessOptions
+    from motorloop.preprocess.spikes import preprocess_session as run
 
     options = PreprocessOptions.from_config(params["options"])
     required = [options.align_event, options.condition_column]
@@ -70,8 +71,8 @@ def compare_session_pairs(inputs, outputs, params):
             _, summary = compare(method, sessions[i]["rates"], sessions[j]["rates"],
                                  **params["options"])
             score = summary["auc"] if method == "cca" else summary["score"]
-            rows.append(dict(a=names[i], b=names[j], subject_a=sessions[i].attrs["subject"],
-                             subject_b=sessions[j].attrs["subject"], score=score))
+            rows.append({"a": names[i], "b": names[j], "subject_a": sessions[i].attrs["subject"],
+                             "subject_b": sessions[j].attrs["subject"], "score": score})
             log.info("%s %s vs %s: %.4f", method, names[i], names[j], score)
     if not rows:
         raise InputError("config", "synth.sessions", f"{method} pairs need at least two sessions")
@@ -92,13 +93,7 @@ def tabulate_monkey_alignment(inputs, outputs, params):
     blocks = []
     for path in inputs:
         pairs_ds = read_artifact(path, attrs=("method",))
-        pairs = pairs_ds.to_dataframe()
-        across = pairs[pairs.subject_a != pairs.subject_b]
-        subjects = sorted(set(across.subject_a) | set(across.subject_b))
-        for subject in subjects:
-            mine = across[(across.subject_a == subject) | (across.subject_b == subject)]
-            session = np.where(mine.subject_a == subject, mine.a, mine.b)
-            per_session = mine.groupby(session)["score"].mean()
+        for subject, per_session in across_subject_means(pairs_ds.to_dataframe()).items():
             values = xr.DataArray(per_session.to_numpy(), dims="session")
             ci = bootstrap_mean(values, dim="session", **params["bootstrap"])
             blocks.append(ci.expand_dims(method=[pairs_ds.attrs["method"]],
@@ -112,7 +107,8 @@ def tabulate_monkey_alignment(inputs, outputs, params):
 
 def plot_pca_trajectories(inputs, outputs, params):
     """PCA trajectories of condition-averaged CO sessions: plot data (NetCDF) and PNG."""
-    from motorloop.figures.neural import pca_trajectory_data, plot_pca_trajectories as draw
+    from motorloop.figures.neural import pca_trajectory_data
+    from motorloop.figures.neural import plot_pca_trajectories as draw
     from motorloop.figures.style import save_figure
 
     sessions = [read_artifact(p, dims={"rates": ("condition", "time", "unit")}) for p in inputs]

@@ -6,18 +6,20 @@ pass one model's :class:`~motorloop.train.p1_variants.ModelSpec` as ``params["sp
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import shutil
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import torch
 import xarray as xr
 
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
-from motorloop.steps._common import attrs_for, seed_for
+from motorloop.steps._common import across_subject_means, attrs_for, seed_for
 from motorloop.train.p1_variants import ModelSpec
 
 log = logging.getLogger("motorloop")
@@ -37,41 +39,56 @@ def _spec(params) -> ModelSpec:
 def _controller(spec: ModelSpec, model: dict):
     from motorloop.models.controller import build_controller
 
-    rnn_options = dict(frac_exc=model["frac_exc"], tau=model["tau_s"], dt=model["dt_s"],
-                       sigma_rec=model["sigma_rec"], noise_scaling=model["noise_scaling"],
-                       spectral_radius=model["spectral_radius"], b_out_init=model["b_out_init"],
-                       h0_std=model["h0_std"], enforce_dale=model["enforce_dale"])
+    rnn_options = {"frac_exc": model["frac_exc"], "tau": model["tau_s"], "dt": model["dt_s"],
+                       "sigma_rec": model["sigma_rec"], "noise_scaling": model["noise_scaling"],
+                       "spectral_radius": model["spectral_radius"], "b_out_init": model["b_out_init"],
+                       "h0_std": model["h0_std"], "enforce_dale": model["enforce_dale"]}
     return build_controller(n_units=spec.n_units, n_task_inputs=spec.n_task_inputs,
                             task_hidden=model["task_hidden"], task_outputs=model["task_outputs"],
                             seed=seed_for(spec.seed, spec.name), rnn_options=rnn_options,
                             env_options={"feedback_noise": model["feedback_noise"]})
 
 
-def _co_conditions(layout):
+@contextlib.contextmanager
+def _layout_error(key):
+    """A task builder's ValueError (e.g. targets out of reach) becomes one config error."""
+    try:
+        yield
+    except InputError:
+        raise
+    except ValueError as exc:
+        raise InputError("config", key, str(exc)) from exc
+
+
+def _co_conditions(layout, key="p1.tasks.co_single"):
     from motorloop.tasks.reaching import center_out_conditions
 
-    return center_out_conditions(centres_joint_deg=[tuple(c) for c in layout["centres_joint_deg"]],
-                                 radii=tuple(layout["radii_m"]),
-                                 n_directions=layout["n_directions"],
-                                 reach_duration_s=layout["reach_s"])
+    with _layout_error(key):
+        return center_out_conditions(
+            centres_joint_deg=[tuple(c) for c in layout["centres_joint_deg"]],
+            radii=tuple(layout["radii_m"]), n_directions=layout["n_directions"],
+            reach_duration_s=layout["reach_s"])
 
 
-def _dr_conditions(layout):
+def _dr_conditions(layout, key):
     from motorloop.tasks.reaching import double_reach_conditions
 
-    return double_reach_conditions(
-        centres_joint_deg=[tuple(c) for c in layout["centres_joint_deg"]],
-        radii=tuple(layout["radii_m"]), angle_intervals_deg=tuple(layout["angle_intervals_deg"]),
-        reach_duration_s=layout["reach_s"])
+    with _layout_error(key):
+        return double_reach_conditions(
+            centres_joint_deg=[tuple(c) for c in layout["centres_joint_deg"]],
+            radii=tuple(layout["radii_m"]),
+            angle_intervals_deg=tuple(layout["angle_intervals_deg"]),
+            reach_duration_s=layout["reach_s"])
 
 
 def _grid_conditions(tasks, density, dt):
     from motorloop.tasks.reaching import grid_conditions
 
-    return grid_conditions(tasks["densities"][density], speeds=tuple(tasks["speeds_m_s"]),
-                           distance_range=tuple(tasks["distance_range_m"]),
-                           shoulder_range_deg=tuple(tasks["shoulder_range_deg"]),
-                           elbow_range_deg=tuple(tasks["elbow_range_deg"]), dt=dt)
+    with _layout_error("p1.tasks.densities"):
+        return grid_conditions(tasks["densities"][density], speeds=tuple(tasks["speeds_m_s"]),
+                               distance_range=tuple(tasks["distance_range_m"]),
+                               shoulder_range_deg=tuple(tasks["shoulder_range_deg"]),
+                               elbow_range_deg=tuple(tasks["elbow_range_deg"]), dt=dt)
 
 
 def _timing(timing, dt, delay=None, gap_s=0.0):
@@ -102,9 +119,10 @@ def _sampler(spec: ModelSpec, tasks: dict, block: dict, dt: float):
     if spec.task == "grid":
         conditions, catch = _grid_conditions(tasks, spec.density, dt), tasks["catch_fraction"]
     elif spec.task.startswith("co"):
-        conditions, catch = _co_conditions(tasks[spec.task]), tasks["catch_fraction"]
+        conditions = _co_conditions(tasks[spec.task], f"p1.tasks.{spec.task}")
+        catch = tasks["catch_fraction"]
     else:
-        conditions, catch = _dr_conditions(tasks[spec.task]), 0.0
+        conditions, catch = _dr_conditions(tasks[spec.task], f"p1.tasks.{spec.task}"), 0.0
     timing = _timing(tasks["timing"], dt)
 
     def sample(rng):
@@ -213,3 +231,324 @@ def train_model(inputs, outputs, params):
     if curves.sizes["batch"]:
         log.info("%s: final loss %.4g after %d batches", spec.name,
                  float(curves["loss"][-1]), curves.sizes["batch"])
+
+
+def _test_conditions(name: str, tasks: dict, evaluation: dict, dt: float, seed: int):
+    """Conditions (and the timing) of one test set, drawn with ``seed`` where random."""
+    from motorloop.tasks.reaching import (
+        cartesian_grid_conditions,
+        double_reach_turn_conditions,
+        random_conditions,
+        rtt_conditions,
+    )
+
+    timing = _timing(evaluation["timing"], dt)
+    pairs = {"speeds": tuple(tasks["speeds_m_s"]),
+                 "distance_range": tuple(tasks["distance_range_m"]), "dt": dt}
+    rng = np.random.default_rng(seed)
+    if name == "grid":
+        return _grid_conditions(tasks, "dense", dt), timing
+    if name == "cartesian":
+        return cartesian_grid_conditions(evaluation["cartesian_spacing_m"], **pairs), timing
+    if name == "random":
+        return random_conditions(evaluation["n_random"], rng, **pairs), timing
+    if name == "co":
+        return _co_conditions(tasks["co_single"]), timing
+    if name == "dr":
+        d = evaluation["dr_conditions"]
+        with _layout_error("p1.evaluation.dr_conditions"):
+            return double_reach_turn_conditions(
+                tuple(d["centre_joint_deg"]), d["radius_m"], d["n_directions"],
+                tuple(d["separations_deg"]), d["reach_s"]), timing
+    if name == "rtt":
+        rtt = tasks["rtt"]
+        conditions = rtt_conditions(evaluation["rtt_sequences"], rng, n_targets=rtt["n_targets"],
+                                    distance_range=tuple(rtt["distance_range_m"]),
+                                    speed=rtt["speed_m_s"], dt=dt)
+        return conditions, _timing(evaluation["timing"], dt, delay=(0.0, 0.0),
+                                   gap_s=rtt["gap_s"])
+    raise ValueError(f"unknown test set {name!r}")
+
+
+def evaluate_behaviour(inputs, outputs, params):
+    """Noise-free reaches of one model on its test sets: endpoint error, tracking, paths."""
+    from motorloop.train.evaluate import behaviour
+    from motorloop.train.p1_variants import behaviour_test_sets
+
+    spec, model = _spec(params), params["model"]
+    controller = load_model(inputs.model, spec, model)
+    parts = []
+    for name in behaviour_test_sets(spec):
+        conditions, timing = _test_conditions(name, params["tasks"], params["evaluation"],
+                                              model["dt_s"], seed_for(params["seed"], name))
+        ds = behaviour(controller, conditions, timing, seed=seed_for(params["seed"], name),
+                       paths=True)
+        log.info("%s on %s (%d conditions): median endpoint error %.2f cm, path correlation "
+                 "%.3f", spec.name, name, len(conditions), 100 * ds.attrs["median_endpoint_error_m"],
+                 ds.attrs["median_trajectory_cc"])
+        parts.append(ds.assign_coords(test_set=("condition", [name] * len(conditions))))
+    result = xr.concat(parts, dim="condition", join="outer", combine_attrs="drop")
+    result.attrs.update(model=spec.name, family=spec.family, task=spec.task)
+    write_artifact(result, outputs[0], attrs_for("evaluate_behaviour", params, inputs))
+
+
+def simulate_activity(inputs, outputs, params):
+    """RNN activity of one model on the recorded task, in the recordings' schema.
+
+    CO and DR: noise-free trials aligned to movement onset on the recordings' time grid. RTT:
+    sequences aligned to the first target's onset and cropped to the shortest, as the recorded
+    RTT trials are.
+    """
+    from motorloop.train.evaluate import activity, check_activity
+
+    spec, model, evaluation = _spec(params), params["model"], params["evaluation"]
+    controller = load_model(inputs.model, spec, model)
+    task = spec.comparison_task
+    seed = seed_for(params["seed"], task)
+    conditions, timing = _test_conditions(task, params["tasks"], evaluation, model["dt_s"], seed)
+    common = {"seed": seed, "step_s": evaluation["step_s"],
+                  "onset_threshold": evaluation["onset_threshold"]}
+    if task == "rtt":
+        shortest = float(conditions.durations.sum(1).min()) + timing.hold_s
+        ds = activity(controller, conditions, timing, window_s=(0.0, shortest), onset="go",
+                      **common)
+    else:
+        ds = activity(controller, conditions, timing,
+                      window_s=tuple(evaluation["windows_s"][task]), **common)
+    check_activity(ds, source=spec.name)
+    ds.attrs.update(model=spec.name, family=spec.family, task=task, session=spec.name,
+                    subject="model")
+    write_artifact(ds, outputs[0], attrs_for("simulate_activity", params, inputs))
+    log.info("%s: activity %s on %s", spec.name, dict(ds["rates"].sizes), task)
+
+
+def compare_model_monkey(inputs, outputs, params):
+    """CCA or DSA between one model's activity and every recorded session of its task."""
+    from motorloop.compare import compare
+    from motorloop.train.evaluate import check_activity
+
+    method = params["method"]
+    model = read_artifact(inputs.activity, dims={"rates": ("condition", "time", "unit")})
+    rows = []
+    for path in inputs.sessions:
+        session = read_artifact(path, dims={"rates": ("condition", "time", "unit")})
+        try:
+            check_activity(session, source=str(path))
+        except ValueError as exc:
+            raise InputError(path, "rates", str(exc).split(": ", 1)[-1]) from exc
+        a, b = model["rates"], session["rates"]
+        if method == "cca" and (a.sizes["condition"], a.sizes["time"]) != (
+                b.sizes["condition"], b.sizes["time"]):
+            raise InputError(path, "rates", f"CCA pairs conditions and times: the model has "
+                             f"{a.sizes['condition']} x {a.sizes['time']}, the session "
+                             f"{b.sizes['condition']} x {b.sizes['time']}")
+        # conditions pair by position (labels differ between model and recording)
+        unlabel = lambda x: x.reset_coords(drop=True).drop_vars(["condition", "unit"],
+                                                                errors="ignore")
+        result, summary = compare(method, unlabel(a), unlabel(b), **params["options"])
+        row = {"subject": session.attrs["subject"],
+               "score": summary["auc"] if method == "cca" else summary["score"]}
+        if method == "cca":
+            row["canonical_correlation"] = result["canonical_correlation"].values
+        rows.append((session.attrs["session"], row))
+        log.info("%s %s vs %s: %.4f", method, model.attrs["model"], rows[-1][0],
+                 row["score"])
+    names = [name for name, _ in rows]
+    ds = xr.Dataset({"subject": ("session", [r["subject"] for _, r in rows]),
+                     "score": ("session", [r["score"] for _, r in rows])},
+                    coords={"session": names})
+    if method == "cca":
+        ds["canonical_correlation"] = (("session", "cc"),
+                                       np.stack([r["canonical_correlation"] for _, r in rows]))
+        ds = ds.assign_coords(cc=np.arange(1, ds.sizes["cc"] + 1))
+    ds.attrs.update(method=method, model=model.attrs["model"], family=model.attrs["family"])
+    write_artifact(ds, outputs[0], attrs_for("compare_model_monkey", params, inputs))
+
+
+# ---------------------------------------------------------------------------------------------
+# tables
+
+
+def _comparisons(paths) -> dict[str, xr.Dataset]:
+    """Model-vs-monkey comparison artifacts by model name."""
+    out = {}
+    for path in paths:
+        ds = read_artifact(path, dims={"score": ("session",)}, attrs=("model", "method"))
+        out[ds.attrs["model"]] = ds
+    return out
+
+
+def _monkey_block(subject, sessions, monkey_row, comparisons, rows, bootstrap):
+    """Table 3 for one monkey: paired bootstrap against the Monkey row, Holm, Friedman."""
+    from motorloop.stats.bootstrap import paired_bootstrap
+    from motorloop.stats.rank_tests import friedman, holm
+
+    values = xr.DataArray(
+        np.stack([monkey_row.loc[sessions].to_numpy()]
+                 + [comparisons[m]["score"].sel(session=sessions).values for m in rows]),
+        dims=("model", "session"), coords={"model": ["monkey", *rows], "session": sessions})
+    table = paired_bootstrap(values, values.sel(model="monkey", drop=True), dim="session",
+                             **bootstrap)
+    corrected = holm(table["p"].sel(model=list(rows)), dim="model")
+    table["p_holm"] = corrected["p_holm"].reindex(model=table.model)
+    table["reject_holm"] = corrected["reject"].reindex(model=table.model, fill_value=False)
+    test = friedman(values, treatment_dim="model", block_dim="session")
+    for name in ("chi2", "p_chi2", "f_id", "p_f_id"):
+        table[f"friedman_{name}"] = test[name]
+    table["n_sessions"] = len(sessions)
+    return table.drop_vars("session", errors="ignore").expand_dims(monkey=[subject])
+
+
+def make_table3(inputs, outputs, params):
+    """Table 3: CCA-AUC model vs monkey per session, bootstrap CIs, Delta to the Monkey row
+    (paired over sessions) with raw and Holm p, Friedman (Iman-Davenport) over all rows."""
+    pairs = read_artifact(inputs.monkey_pairs, attrs=("method",)).to_dataframe()
+    monkey_rows = across_subject_means(pairs)
+    comparisons = _comparisons(inputs.models)
+    rows = list(params["rows"])
+    blocks = []
+    for subject, monkey_row in monkey_rows.items():
+        sessions = sorted(monkey_row.index)
+        missing = [m for m in rows
+                   if not set(sessions) <= set(comparisons[m]["session"].values)]
+        if missing:
+            raise InputError(inputs.models[rows.index(missing[0])], "session",
+                             f"no comparison with every session of monkey {subject}")
+        blocks.append(_monkey_block(subject, sessions, monkey_row, comparisons, rows,
+                                    params["bootstrap"]))
+    if not blocks:
+        raise InputError(inputs.monkey_pairs, "subject_a", "Table 3 needs sessions of at least "
+                         "two monkeys")
+    table = xr.concat(blocks, dim="monkey")
+    table.attrs.update(score="CC-AUC (CC1..CC10)", reference_row="monkey",
+                       p="raw two-sided paired bootstrap p; p_holm over the model rows")
+    write_table(table, outputs.csv, outputs.nc, attrs_for("make_table3", params, inputs))
+    log.info("Table 3:\n%s", table[["mean", "delta", "p", "p_holm"]].to_dataframe())
+
+
+def _seed_scores(comparisons, names) -> np.ndarray:
+    # one score per seed: the mean over the recorded sessions of the task (P1: one RTT session)
+    return np.array([float(comparisons[n]["score"].mean()) for n in names])
+
+
+def make_table4(inputs, outputs, params):
+    """Table 4: RTT DSA per row (mean over seeds, bootstrap CI), Delta to scratch (unpaired),
+    Kruskal-Wallis across the rows."""
+    from motorloop.stats.bootstrap import unpaired_bootstrap
+    from motorloop.stats.rank_tests import kruskal_wallis
+
+    comparisons = _comparisons(inputs)
+    rows = params["rows"]
+    scores = {row: _seed_scores(comparisons, names) for row, names in rows.items()}
+    n_seeds = min(len(v) for v in scores.values())
+    values = xr.DataArray(np.stack([scores[r][:n_seeds] for r in rows]), dims=("row", "seed"),
+                          coords={"row": list(rows)})
+    table = unpaired_bootstrap(values, values.sel(row="scratch", drop=True), dim="seed",
+                               **params["bootstrap"])
+    test = kruskal_wallis(scores)
+    table["kruskal_h"], table["kruskal_p"] = test["h"], test["p"]
+    table["n_seeds"] = n_seeds
+    table.attrs.update(score="DSA angular score vs the RTT recording (lower = more similar)",
+                       reference_row="scratch")
+    write_table(table, outputs.csv, outputs.nc, attrs_for("make_table4", params, inputs))
+    log.info("Table 4:\n%s", table[["mean", "ci_low", "ci_high", "p"]].to_dataframe())
+
+
+def make_family_table(inputs, outputs, params):
+    """Model families on the CO recordings: mean DSA and CC-AUC per family over (model, session)
+    scores, and Kruskal-Wallis across the families."""
+    from motorloop.stats.rank_tests import kruskal_wallis
+
+    parts = []
+    for method in ("dsa", "cca"):
+        comparisons = _comparisons(inputs[method])
+        groups: dict[str, list] = {}
+        for ds in comparisons.values():
+            groups.setdefault(ds.attrs["family"], []).extend(ds["score"].values.tolist())
+        test = kruskal_wallis(groups)
+        parts.append(xr.Dataset(
+            {"mean": ("family", [np.mean(groups[f]) for f in test["group"].values]),
+             "n": ("family", test["n"].values), "kruskal_h": test["h"],
+             "kruskal_p": test["p"]},
+            coords={"family": test["group"].values}).expand_dims(method=[method]))
+    table = xr.concat(parts, dim="method")
+    write_table(table, outputs.csv, outputs.nc, attrs_for("make_family_table", params, inputs))
+    log.info("families:\n%s", table.to_dataframe())
+
+
+def make_dr_table(inputs, outputs, params):
+    """DR models against the DR recording: DSA score and CC-AUC per model and session."""
+    rows = []
+    for method in ("dsa", "cca"):
+        for name, ds in _comparisons(inputs[method]).items():
+            for session in ds["session"].values:
+                rows.append({"model": name, "session": str(session), "method": method,
+                             "score": float(ds["score"].sel(session=session))})
+    frame = pd.DataFrame(rows).set_index(["model", "session", "method"])
+    table = xr.Dataset.from_dataframe(frame)
+    write_table(table, outputs.csv, outputs.nc, attrs_for("make_dr_table", params, inputs))
+    log.info("DR:\n%s", frame)
+
+
+# ---------------------------------------------------------------------------------------------
+# figures
+
+
+def _draw(name, data, outputs, params, inputs):
+    from motorloop.figures import p1 as figures
+    from motorloop.figures.style import save_figure
+
+    write_artifact(data, outputs.data, attrs_for(f"plot_p1_{name}", params, inputs))
+    save_figure(getattr(figures, f"plot_{name}")(data), outputs.png)
+
+
+def _behaviour(path):
+    return read_artifact(path, dims={"endpoint_error": ("condition",)}, attrs=("model",))
+
+
+def _activity(path):
+    return read_artifact(path, dims={"rates": ("condition", "time", "unit")})
+
+
+def plot_p1_fig3(inputs, outputs, params):
+    """Fig. 3: SR reaches, tracking and endpoint error per density and test set, PCA."""
+    from motorloop.figures.p1 import fig3_data
+
+    behaviours = {ds.attrs["model"]: ds for ds in map(_behaviour, inputs.behaviour)}
+    _draw("fig3", fig3_data(behaviours, _activity(inputs.activity)), outputs, params, inputs)
+
+
+def plot_p1_fig4(inputs, outputs, params):
+    """Fig. 4: CO zero-shot of SR Dense, its jPCA, CCA curves and AUCs of the Table 3 rows."""
+    from motorloop.compare import compare
+    from motorloop.figures.p1 import fig4_data
+
+    activity = _activity(inputs.activity)
+    jpca, _ = compare("jpca", activity["rates"], **params["jpca"])
+    pairs = read_artifact(inputs.monkey_pairs, attrs=("method",)).to_dataframe()
+    monkey = {s: v.to_numpy() for s, v in across_subject_means(pairs).items()}
+    data = fig4_data(_behaviour(inputs.behaviour), activity, jpca,
+                     _comparisons(inputs.comparisons), monkey)
+    _draw("fig4", data, outputs, params, inputs)
+
+
+def plot_p1_fig5(inputs, outputs, params):
+    """Fig. 5: CC-AUC against model size."""
+    from motorloop.figures.p1 import fig5_data
+
+    _draw("fig5", fig5_data(_comparisons(inputs), params["sizes"]), outputs, params, inputs)
+
+
+def plot_p1_fig6(inputs, outputs, params):
+    """Fig. 6: RTT trajectories and velocity profiles."""
+    from motorloop.figures.p1 import fig6_data
+
+    _draw("fig6", fig6_data(_behaviour(inputs[0])), outputs, params, inputs)
+
+
+def plot_p1_fig7(inputs, outputs, params):
+    """Fig. 7: DR trajectories, velocity profiles, CCA curves and AUCs."""
+    from motorloop.figures.p1 import fig7_data
+
+    data = fig7_data(_behaviour(inputs.behaviour), _comparisons(inputs.comparisons))
+    _draw("fig7", data, outputs, params, inputs)

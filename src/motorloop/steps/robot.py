@@ -7,6 +7,7 @@ import logging
 import torch
 import xarray as xr
 
+from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
 
@@ -28,24 +29,44 @@ def _env(env_params, com_offset=0.0):
                    success_height=env_params["success_height_m"])
 
 
-def train_prior_policies(inputs, outputs, params):
-    """Behaviour-clone the centred and the off-centre prior policy; report their lift rates."""
+def _clone_priors(env, com_offsets, episode_steps, priors, seed):
     from motorloop.train.prior_policy import train_prior_policies as train
 
+    return train(env, com_offsets=com_offsets, n_demo_episodes=priors["n_demo_episodes"],
+                 episode_steps=episode_steps, noise_std=priors["demo_noise_std"],
+                 foreign_fraction=priors["foreign_fraction"], bc_steps=priors["bc_steps"],
+                 n_eval_episodes=priors["n_eval_episodes"], batch_size=priors["bc_batch_size"],
+                 lr=priors["bc_lr"], hidden=priors["hidden"], seed=seed)
+
+
+def _ddpg_her_priors(env, com_offsets, episode_steps, priors, seed):
+    from motorloop.train.ddpg_her import DDPGHERSettings, train_prior_policies_ddpg_her
+
+    try:
+        settings = DDPGHERSettings.from_config(priors.get("ddpg_her", {}))
+    except (TypeError, ValueError) as err:
+        raise InputError("config", "robot.priors.ddpg_her", str(err)) from None
+    return train_prior_policies_ddpg_her(env, settings, com_offsets=com_offsets,
+                                         episode_steps=episode_steps,
+                                         n_eval_episodes=priors["n_eval_episodes"], seed=seed)
+
+
+_PRIOR_METHODS = {"behaviour_cloning": _clone_priors, "ddpg_her": _ddpg_her_priors}
+
+
+def train_prior_policies(inputs, outputs, params):
+    """Train the centred and the off-centre prior policy (behaviour cloning or DDPG + HER, as
+    ``robot.priors.method`` says); report their lift success rates."""
     torch.manual_seed(params["seed"])
     env_params, p = params["env"], params["priors"]
-    if p["method"] != "behaviour_cloning":
-        from motorloop.errors import InputError
-
+    if p["method"] not in _PRIOR_METHODS:
         raise InputError("config", "robot.priors.method",
-                         f"{p['method']!r} is not available; use behaviour_cloning")
-    priors, report = train(
-        _env(env_params), com_offsets=(env_params["com_pre_m"], env_params["com_post_m"]),
-        n_demo_episodes=p["n_demo_episodes"], episode_steps=env_params["episode_steps"],
-        noise_std=p["demo_noise_std"], foreign_fraction=p["foreign_fraction"],
-        bc_steps=p["bc_steps"], n_eval_episodes=p["n_eval_episodes"],
-        batch_size=p["bc_batch_size"], lr=p["bc_lr"], hidden=p["hidden"], seed=params["seed"])
-    log.info("prior lift success rates: %s", report["success_rate"].values.tolist())
+                         f"{p['method']!r} is not available; use one of {sorted(_PRIOR_METHODS)}")
+    priors, report = _PRIOR_METHODS[p["method"]](
+        _env(env_params), (env_params["com_pre_m"], env_params["com_post_m"]),
+        env_params["episode_steps"], p, params["seed"])
+    log.info("prior lift success rates (%s): %s", p["method"],
+             report["success_rate"].values.tolist())
     torch.save([prior.state_dict() for prior in priors], outputs.priors)
     write_artifact(report, outputs.report, attrs_for("train_prior_policies", params, inputs))
 
@@ -76,7 +97,8 @@ def run_robot_adaptation(inputs, outputs, params):
 
 def plot_fig8(inputs, outputs, params):
     """Figure 8: model error across the switch and |roll| over a trial per controller."""
-    from motorloop.figures.robot import fig8_data, plot_fig8 as draw
+    from motorloop.figures.robot import fig8_data
+    from motorloop.figures.robot import plot_fig8 as draw
     from motorloop.figures.style import save_figure
 
     data = fig8_data(read_artifact(inputs[0]))

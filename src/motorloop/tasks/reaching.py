@@ -440,6 +440,41 @@ def double_reach_conditions(centres_joint_deg=((38.0, 113.3),), radii=(0.12,),
                       list(labels))
 
 
+def double_reach_turn_conditions(centre_joint_deg=(38.0, 113.3), radius: float = 0.08,
+                                 n_directions: int = 8, separations_deg=(90.0, -90.0),
+                                 reach_duration_s: float = 0.3, workspace=WORKSPACE,
+                                 geometry: ArmGeometry = DEFAULT_GEOMETRY):
+    """Double reaches of the recorded DR layout: a first reach of ``radius`` in each of
+    ``n_directions`` directions, then a second of the same length turned by each separation.
+
+    Conditions run separation-major (``s * n_directions + d``), the order of the built-in DR
+    sessions' ``trial_type``, so model and recording pair up condition by condition.
+    """
+    if not (isinstance(n_directions, int) and n_directions >= 1):
+        raise ValueError(f"n_directions must be an int >= 1, got {n_directions!r}")
+    if not reach_duration_s > 0:
+        raise ValueError(f"reach_duration_s must be > 0, got {reach_duration_s}")
+    q0 = np.deg2rad(np.asarray(centre_joint_deg, dtype=float))
+    centre = forward_kinematics(q0, geometry)
+    first = 2 * np.pi * np.arange(n_directions) / n_directions
+    seps = np.deg2rad(np.asarray(separations_deg, dtype=float))
+    a1 = np.tile(first, seps.size)
+    a2 = a1 + np.repeat(seps, n_directions)
+    t1 = centre + radius * np.column_stack([np.cos(a1), np.sin(a1)])
+    t2 = t1 + radius * np.column_stack([np.cos(a2), np.sin(a2)])
+    targets = np.stack([t1, t2], axis=1)
+    flat = targets.reshape(-1, 2)
+    _, ok = inverse_kinematics(flat, geometry)
+    if not np.all(ok & in_workspace(flat, workspace)):
+        raise ValueError(f"centre {tuple(centre_joint_deg)} deg, radius {radius} m: some double-"
+                         "reach targets lie outside the workspace or the arm's reach")
+    c = a1.size
+    labels = [f"drt_s{int(s)}_d{int(d)}" for s in range(seps.size) for d in range(n_directions)]
+    return Conditions("double", np.repeat(q0[None], c, axis=0), np.repeat(centre[None], c, axis=0),
+                      targets, np.full((c, 2), float(reach_duration_s)),
+                      np.full(c, 2 * radius / (2 * reach_duration_s)), labels)
+
+
 def concat_conditions(parts) -> Conditions:
     """One condition set from several of the same kind and number of targets."""
     parts = list(parts)

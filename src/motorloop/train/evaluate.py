@@ -64,8 +64,14 @@ def pooled_correlation(actual: np.ndarray, reference: np.ndarray, mask: np.ndarr
 
 
 def behaviour(controller: Controller, conditions: Conditions, timing: Timing,
-              seed: int = 0) -> xr.Dataset:
+              seed: int = 0, paths: bool = False) -> xr.Dataset:
     """Endpoint error and tracking of every condition, noise-free.
+
+    Parameters
+    ----------
+    paths : bool
+        Also return the hand paths and their references over ``step`` (NaN after each trial's
+        end), for figures.
 
     Returns
     -------
@@ -85,6 +91,17 @@ def behaviour(controller: Controller, conditions: Conditions, timing: Timing,
          "distance": ("condition", np.linalg.norm(batch.targets[:, -1] - batch.start, axis=-1),
                       {"units": "m"})},
         coords={"condition": list(conditions.labels) or np.arange(len(conditions))})
+    if paths:
+        cut = lambda x: np.where(batch.valid[..., None], x, np.nan).astype(np.float32)
+        dims = ("condition", "step", "xy")
+        ds = ds.assign(hand_pos=(dims, cut(out["pos"]), {"units": "m"}),
+                       hand_vel=(dims, cut(out["vel"]), {"units": "m/s"}),
+                       reference_pos=(dims, cut(batch.traj), {"units": "m"}),
+                       reference_vel=(dims, cut(batch.vel), {"units": "m/s"}),
+                       targets=(("condition", "reach", "xy"), batch.targets, {"units": "m"}),
+                       start=(("condition", "xy"), batch.start, {"units": "m"}))
+        ds = ds.assign_coords(step=np.arange(batch.n_steps), xy=["x", "y"])
+        ds["step"].attrs.update(units="steps", dt_s=batch.dt)
     ds.attrs.update(
         median_endpoint_error_m=float(np.median(endpoint)),
         median_trajectory_cc=float(np.nanmedian(tcc)), median_velocity_cc=float(np.nanmedian(vcc)),

@@ -152,3 +152,11 @@ def task_settings(spec: ModelSpec, tasks: dict) -> dict:
     if spec.task.startswith("co"):
         return {k: tasks[k] for k in (spec.task, "catch_fraction", "timing")}
     return {k: tasks[k] for k in (spec.task, "timing")}
+
+
+def behaviour_test_sets(spec: ModelSpec) -> list[str]:
+    """The test sets a model's behaviour is scored on (P1 §3.1): SR models on the dense joint
+    grid, a Cartesian grid, random pairs and zero-shot centre-out; the others on their task."""
+    if spec.task == "grid":
+        return ["grid", "cartesian", "random", "co"]
+    return [spec.comparison_task]

@@ -1,14 +1,17 @@
 """Stochastic prior policies for the lift (P3 §2.6, §3.4): one per centre-of-mass case.
 
-The paper trains the two priors with DDPG + HER. SPEC's decision lets the default and tiny profiles
-fit them by behaviour cloning instead: a scripted reach-grasp-lift controller that grasps at a
-chosen point of the block (its centre, or above the shifted centre of mass) is run with Gaussian
-action noise, and a Gaussian policy (MLP mean, state-independent log-std) is fitted to the executed
-actions by maximum likelihood. The noise makes the demonstrations visit the states a noisy policy
-reaches, and the fitted std makes the prior stochastic, as the MPC needs.
+The paper trains the two priors with DDPG + HER (`train.ddpg_her`, the paper profile). SPEC's
+decision lets the default and tiny profiles fit them by behaviour cloning instead: a scripted
+reach-grasp-lift controller that grasps at a chosen point of the block (its centre, or above the
+shifted centre of mass) is run with Gaussian action noise, and a Gaussian policy (MLP mean,
+state-independent log-std) is fitted to the executed actions by maximum likelihood. The noise
+makes the demonstrations visit the states a noisy policy reaches, and the fitted std makes the
+prior stochastic, as the MPC needs.
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 import torch
@@ -24,6 +27,7 @@ __all__ = [
     "fit_prior_policy",
     "holding",
     "scripted_action",
+    "summarise_priors",
     "train_prior_policies",
 ]
 
@@ -186,28 +190,45 @@ class GaussianPolicy(nn.Module):
     ----------
     obs_mean, obs_std : array-like, shape (OBS_DIM,)
         Standardisation of the input (from the demonstrations; std floored to avoid 0).
-    hidden : int
-        Width of the two hidden layers.
+    hidden : int or sequence of int
+        Widths of the hidden (ReLU) layers; an int means two layers of that width.
+    squash : bool
+        Pass the mean through tanh (the DDPG actor's output layer, see `train.ddpg_her`).
     """
 
-    def __init__(self, obs_mean, obs_std, hidden: int = 128):
+    def __init__(self, obs_mean, obs_std, hidden: int | Sequence[int] = 128,
+                 squash: bool = False):
         super().__init__()
+        widths = [hidden, hidden] if isinstance(hidden, (int, np.integer)) else list(hidden)
+        if not widths or not all(isinstance(w, (int, np.integer)) and w >= 1 for w in widths):
+            raise ValueError(f"hidden: expected positive layer widths, got {hidden!r}")
         self.register_buffer("obs_mean", torch.as_tensor(obs_mean, dtype=torch.float32))
         self.register_buffer("obs_std", torch.as_tensor(obs_std, dtype=torch.float32))
-        self.net = nn.Sequential(nn.Linear(OBS_DIM, hidden), nn.ReLU(),
-                                 nn.Linear(hidden, hidden), nn.ReLU(),
-                                 nn.Linear(hidden, ACTION_DIM))
+        self.register_buffer("squash", torch.tensor(bool(squash)))
+        layers, width_in = [], OBS_DIM
+        for width in widths:
+            layers += [nn.Linear(width_in, int(width)), nn.ReLU()]
+            width_in = int(width)
+        layers.append(nn.Linear(width_in, ACTION_DIM))
+        if squash:
+            layers.append(nn.Tanh())
+        self.net = nn.Sequential(*layers)
         self.log_std = nn.Parameter(torch.full((ACTION_DIM,), -1.0))
 
     @classmethod
     def from_state_dict(cls, state: dict) -> GaussianPolicy:
         """Rebuild a policy saved with ``torch.save(policy.state_dict())`` (load it with
-        ``torch.load(path, weights_only=True)``); the hidden width is read from the weights."""
+        ``torch.load(path, weights_only=True)``); the layer widths are read from the weights.
+        State dicts saved before ``squash`` existed load as unsquashed policies."""
         if "net.0.weight" not in state or "obs_mean" not in state:
             raise ValueError("state: not a GaussianPolicy state dict (net.0.weight, obs_mean "
                              "missing)")
+        layers = sorted(int(key.split(".")[1]) for key in state
+                        if key.startswith("net.") and key.endswith(".weight"))
+        state = {"squash": torch.tensor(False), **state}
         policy = cls(torch.zeros(OBS_DIM), torch.ones(OBS_DIM),
-                     hidden=int(state["net.0.weight"].shape[0]))
+                     hidden=[int(state[f"net.{i}.weight"].shape[0]) for i in layers[:-1]],
+                     squash=bool(state["squash"]))
         policy.load_state_dict(state)
         return policy.eval()
 
@@ -350,7 +371,7 @@ def train_prior_policies(env: LiftEnv, com_offsets=(0.0, 0.08), n_demo_episodes:
         per prior.
     """
     restore = env.com_offset
-    priors, rows = [], []
+    priors, evaluations, demo_rates = [], [], []
     for k, com in enumerate(com_offsets):
         base = seed + 10_000 * k
         env.set_com(com)
@@ -358,22 +379,62 @@ def train_prior_policies(env: LiftEnv, com_offsets=(0.0, 0.08), n_demo_episodes:
                                        foreign_fraction)
         policy = fit_prior_policy(demos, bc_steps, batch_size=batch_size, lr=lr, hidden=hidden,
                                   seed=base)
-        ev = evaluate_policy(env, policy, n_eval_episodes, episode_steps, base + 5_000)
+        evaluations.append(evaluate_policy(env, policy, n_eval_episodes, episode_steps,
+                                           base + 5_000))
         priors.append(policy)
         own = demos["grasp_offset"].values == com
-        rows.append((ev.attrs["success_rate"], float(demos["lifted"].values[own].mean()),
-                     float(np.degrees(np.median(ev["max_abs_roll"].values))),
-                     torch.exp(policy.log_std).detach().numpy()))
+        demo_rates.append(float(demos["lifted"].values[own].mean()))
     env.set_com(restore)
-    report = xr.Dataset(
-        {"success_rate": ("prior", [r[0] for r in rows]),
-         "demo_success_rate": ("prior", [r[1] for r in rows]),
-         "median_max_abs_roll_deg": ("prior", [r[2] for r in rows]),
-         "action_std": (("prior", "action_dim"), np.array([r[3] for r in rows]))},
-        coords={"prior": ["centred", "off_centre"][:len(rows)] if len(rows) <= 2
-                else list(range(len(rows))),
-                "com_offset": ("prior", [float(c) for c in com_offsets])},
-        attrs={"n_eval_episodes": int(n_eval_episodes), "n_demo_episodes": int(n_demo_episodes),
-               "method": "behaviour cloning of a scripted grasp-and-lift controller"},
-    )
+    report = summarise_priors(
+        priors, evaluations, com_offsets,
+        "behaviour cloning of a scripted grasp-and-lift controller",
+        extra={"demo_success_rate": demo_rates},
+        attrs={"n_demo_episodes": int(n_demo_episodes)})
     return priors, report
+
+
+def summarise_priors(priors, evaluations, com_offsets, method: str, extra=None,
+                     attrs=None) -> xr.Dataset:
+    """The report of `train_prior_policies` (any training method): one row per prior.
+
+    Parameters
+    ----------
+    priors : sequence of GaussianPolicy
+        The priors, in the order of `com_offsets`.
+    evaluations : sequence of xarray.Dataset
+        `evaluate_policy` of each prior on its own centre of mass.
+    com_offsets : sequence of float
+        Centre of mass of each prior (m).
+    method : str
+        How the priors were trained (``attrs["method"]``).
+    extra : dict, optional
+        Further per-prior variables of the method, name -> one value per prior.
+    attrs : dict, optional
+        Further attributes of the method.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``success_rate``, ``median_max_abs_roll_deg`` and ``action_std`` (prior, action_dim)
+        plus `extra`; coordinates ``prior`` (centred / off_centre for two priors) and
+        ``com_offset``.
+    """
+    n = len(priors)
+    if len(evaluations) != n or len(com_offsets) != n:
+        raise ValueError(f"priors, evaluations, com_offsets: expected one each per prior, got "
+                         f"{n}, {len(evaluations)}, {len(com_offsets)}")
+    data = {
+        "success_rate": ("prior", [ev.attrs["success_rate"] for ev in evaluations]),
+        "median_max_abs_roll_deg": (
+            "prior", [float(np.degrees(np.median(ev["max_abs_roll"].values))) for ev in evaluations]),
+        "action_std": (("prior", "action_dim"),
+                       np.array([torch.exp(p.log_std).detach().numpy() for p in priors])),
+    }
+    data.update({name: ("prior", list(values)) for name, values in (extra or {}).items()})
+    return xr.Dataset(
+        data,
+        coords={"prior": ["centred", "off_centre"][:n] if n <= 2 else list(range(n)),
+                "com_offset": ("prior", [float(c) for c in com_offsets])},
+        attrs={"n_eval_episodes": int(evaluations[0].sizes["episode"]), "method": method,
+               **(attrs or {})},
+    )
