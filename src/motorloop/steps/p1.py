@@ -40,9 +40,10 @@ def _controller(spec: ModelSpec, model: dict):
     from motorloop.models.controller import build_controller
 
     rnn_options = {"frac_exc": model["frac_exc"], "tau": model["tau_s"], "dt": model["dt_s"],
-                       "sigma_rec": model["sigma_rec"], "noise_scaling": model["noise_scaling"],
-                       "spectral_radius": model["spectral_radius"], "b_out_init": model["b_out_init"],
-                       "h0_std": model["h0_std"], "enforce_dale": model["enforce_dale"]}
+                   "sigma_rec": model["sigma_rec"], "noise_scaling": model["noise_scaling"],
+                   "spectral_radius": model["spectral_radius"],
+                   "b_out_init": model["b_out_init"], "h0_std": model["h0_std"],
+                   "enforce_dale": model["enforce_dale"]}
     return build_controller(n_units=spec.n_units, n_task_inputs=spec.n_task_inputs,
                             task_hidden=model["task_hidden"], task_outputs=model["task_outputs"],
                             seed=seed_for(spec.seed, spec.name), rnn_options=rnn_options,
@@ -233,8 +234,10 @@ def train_model(inputs, outputs, params):
                  float(curves["loss"][-1]), curves.sizes["batch"])
 
 
-def _test_conditions(name: str, tasks: dict, evaluation: dict, dt: float, seed: int):
-    """Conditions (and the timing) of one test set, drawn with ``seed`` where random."""
+def _test_conditions(name: str, tasks: dict, evaluation: dict, dt: float, seed: int,
+                     timing_block: dict):
+    """Conditions (and the timing, from ``timing_block``) of one test set, drawn with ``seed``
+    where random."""
     from motorloop.tasks.reaching import (
         cartesian_grid_conditions,
         double_reach_turn_conditions,
@@ -242,9 +245,9 @@ def _test_conditions(name: str, tasks: dict, evaluation: dict, dt: float, seed: 
         rtt_conditions,
     )
 
-    timing = _timing(evaluation["timing"], dt)
+    timing = _timing(timing_block, dt)
     pairs = {"speeds": tuple(tasks["speeds_m_s"]),
-                 "distance_range": tuple(tasks["distance_range_m"]), "dt": dt}
+             "distance_range": tuple(tasks["distance_range_m"]), "dt": dt}
     rng = np.random.default_rng(seed)
     if name == "grid":
         return _grid_conditions(tasks, "dense", dt), timing
@@ -265,13 +268,15 @@ def _test_conditions(name: str, tasks: dict, evaluation: dict, dt: float, seed: 
         conditions = rtt_conditions(evaluation["rtt_sequences"], rng, n_targets=rtt["n_targets"],
                                     distance_range=tuple(rtt["distance_range_m"]),
                                     speed=rtt["speed_m_s"], dt=dt)
-        return conditions, _timing(evaluation["timing"], dt, delay=(0.0, 0.0),
-                                   gap_s=rtt["gap_s"])
+        return conditions, _timing(timing_block, dt, delay=(0.0, 0.0), gap_s=rtt["gap_s"])
     raise ValueError(f"unknown test set {name!r}")
 
 
 def evaluate_behaviour(inputs, outputs, params):
-    """Noise-free reaches of one model on its test sets: endpoint error, tracking, paths."""
+    """Noise-free reaches of one model on its test sets: endpoint error, tracking, paths.
+
+    The trials have the training timing (``p1.tasks.timing``), so the endpoint error is the
+    distance during the hold the model was trained for."""
     from motorloop.train.evaluate import behaviour
     from motorloop.train.p1_variants import behaviour_test_sets
 
@@ -280,7 +285,8 @@ def evaluate_behaviour(inputs, outputs, params):
     parts = []
     for name in behaviour_test_sets(spec):
         conditions, timing = _test_conditions(name, params["tasks"], params["evaluation"],
-                                              model["dt_s"], seed_for(params["seed"], name))
+                                              model["dt_s"], seed_for(params["seed"], name),
+                                              params["tasks"]["timing"])
         ds = behaviour(controller, conditions, timing, seed=seed_for(params["seed"], name),
                        paths=True)
         log.info("%s on %s (%d conditions): median endpoint error %.2f cm, path correlation "
@@ -305,9 +311,10 @@ def simulate_activity(inputs, outputs, params):
     controller = load_model(inputs.model, spec, model)
     task = spec.comparison_task
     seed = seed_for(params["seed"], task)
-    conditions, timing = _test_conditions(task, params["tasks"], evaluation, model["dt_s"], seed)
+    conditions, timing = _test_conditions(task, params["tasks"], evaluation, model["dt_s"], seed,
+                                          evaluation["timing"])
     common = {"seed": seed, "step_s": evaluation["step_s"],
-                  "onset_threshold": evaluation["onset_threshold"]}
+              "onset_threshold": evaluation["onset_threshold"]}
     if task == "rtt":
         shortest = float(conditions.durations.sum(1).min()) + timing.hold_s
         ds = activity(controller, conditions, timing, window_s=(0.0, shortest), onset="go",
