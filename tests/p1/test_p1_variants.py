@@ -72,3 +72,13 @@ def test_a_config_without_the_dense_reference_is_refused(p1):
     p1["tasks"]["densities"] = {"sparse": 25.0}
     with pytest.raises(ValueError, match="dense"):
         model_specs(p1)
+
+
+def test_evaluation_settings_follow_the_test_sets(p1):
+    from motorloop.train.p1_variants import evaluation_settings
+
+    specs = model_specs(p1)
+    sr = evaluation_settings(specs["sr_dense"], p1["tasks"])
+    assert {"co_single", "timing", "speeds_m_s"} <= set(sr) and "rtt" not in sr
+    assert set(evaluation_settings(specs["rtt_sr_dense_s0"], p1["tasks"])) == {"rtt", "timing"}
+    assert set(evaluation_settings(specs["dr_multi_sr"], p1["tasks"])) == {"timing"}

@@ -1,7 +1,7 @@
 # P1 (Bu et al. 2026): train every E/I RNN controller, evaluate it, compare it with the monkeys.
 # The models and what each starts from: motorloop.train.p1_variants (docstring).
-from motorloop.train.p1_variants import (dr_models, model_specs, rtt_models, size_models,
-                                         table3_models, task_settings)
+from motorloop.train.p1_variants import (dr_models, evaluation_settings, model_specs,
+                                         rtt_models, size_models, table3_models, task_settings)
 
 P1 = config["p1"]
 P1_MODELS = model_specs(P1)
@@ -68,7 +68,7 @@ rule evaluate_behaviour:
     params:
         spec=p1_spec,
         model=P1["model"],
-        tasks=P1["tasks"],
+        tasks=lambda wc: evaluation_settings(P1_MODELS[wc.model], P1["tasks"]),
         evaluation=P1["evaluation"],
         seed=P1["seed"],
         code=code_version(*P1_CODE, "train/evaluate.py"),
@@ -86,7 +86,7 @@ rule simulate_activity:
     params:
         spec=p1_spec,
         model=P1["model"],
-        tasks=P1["tasks"],
+        tasks=lambda wc: evaluation_settings(P1_MODELS[wc.model], P1["tasks"]),
         evaluation=P1["evaluation"],
         seed=P1["seed"],
         code=code_version(*P1_CODE, "train/evaluate.py"),

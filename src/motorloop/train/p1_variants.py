@@ -160,3 +160,17 @@ def behaviour_test_sets(spec: ModelSpec) -> list[str]:
     if spec.task == "grid":
         return ["grid", "cartesian", "random", "co"]
     return [spec.comparison_task]
+
+
+def evaluation_settings(spec: ModelSpec, tasks: dict) -> dict:
+    """The part of ``p1.tasks`` that a model's test sets read (:func:`behaviour_test_sets` and
+    its comparison task), so that editing one task re-evaluates only the models that use it."""
+    sets = {*behaviour_test_sets(spec), spec.comparison_task}
+    keys = ["timing"]
+    if sets & {"grid", "cartesian", "random"}:
+        keys += ["speeds_m_s", "distance_range_m", "shoulder_range_deg", "elbow_range_deg"]
+    keys += [key for test, key in (("co", "co_single"), ("rtt", "rtt")) if test in sets]
+    settings = {key: tasks[key] for key in keys}
+    if "grid" in sets:
+        settings["densities"] = {"dense": tasks["densities"]["dense"]}
+    return settings
