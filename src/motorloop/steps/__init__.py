@@ -50,3 +50,7 @@ def run_step(smk) -> None:
     except InputError as exc:
         log.error("%s", exc)
         sys.exit(1)
+    except Exception:
+        # a bug, not bad input: the traceback goes to the rule's log, where users look first
+        log.exception("%s failed", smk.rule)
+        raise

@@ -246,9 +246,10 @@ def _test_conditions(name: str, tasks: dict, evaluation: dict, dt: float, seed: 
     )
 
     timing = _timing(timing_block, dt)
-    pairs = {"speeds": tuple(tasks["speeds_m_s"]),
-             "distance_range": tuple(tasks["distance_range_m"]), "dt": dt}
     rng = np.random.default_rng(seed)
+    if name in ("cartesian", "random"):
+        pairs = {"speeds": tuple(tasks["speeds_m_s"]),
+                 "distance_range": tuple(tasks["distance_range_m"]), "dt": dt}
     if name == "grid":
         return _grid_conditions(tasks, "dense", dt), timing
     if name == "cartesian":
