@@ -464,6 +464,30 @@ musim:
     checkpoint_every: 25
     log_every: 25
     eval_every: 25            # rounds between deterministic evaluations (training curves)
+    # The controller kept: the evaluated policy with the lowest MSE on the training speeds (the
+    # paper does not say; the evaluation swings between rounds: 3.9 cm^2 at round 350, 48.5 at
+    # 375). "last" keeps the last round's.
+    keep: best
+  # The controllers the stage trains, each the musim.env and musim.sac above with these changes:
+  # µSim itself, ηµSim (§2.3, §3.13: RNN units follow the recorded neurons, musim.nusim) and the
+  # delay experiment (§2.6: the whole observation 60 ms old).
+  controllers:
+    musim: {}
+    nusim: {nusim: true}
+    musim_delay: {env: {delay_ms: 60.0}}
+  nusim:
+    # The recorded neurons (all of the session's, null, or the first n) follow the first RNN units
+    # on the training speeds, each scaled to [0, 1] over them (min-max: the RNN's rates are tanh
+    # outputs, the recordings in Hz).
+    n_units: null
+  # The default run loads controllers this workflow trained with exactly these settings
+  # (workflow/checkpoints/p2/README.md) instead of training them (minutes each on one core);
+  # use_pretrained: false trains them here.
+  use_pretrained: true
+  pretrained:
+    musim: workflow/checkpoints/p2/musim.pt
+    nusim: workflow/checkpoints/p2/nusim.pt
+    musim_delay: workflow/checkpoints/p2/musim_delay.pt
   analysis:
     # P2 §3.14-3.17, the paper's values: compare_musim, RNN activity vs the recorded neurons
     n_pcs: 10                 # CCA: PCs per side before CCA

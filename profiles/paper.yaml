@@ -59,3 +59,4 @@ musim:
   env: {reward: exponential, w_d: 5.0, terminate_distance: null}
   sac: {n_rounds: 5000, batch_episodes: 8, tau: 0.005, lr: 3.0e-4, init_temperature: 1.0,
         critic: rnn, critic_hidden: 256}
+  use_pretrained: false       # the committed controllers are default-profile ones

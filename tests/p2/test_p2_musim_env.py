@@ -99,6 +99,17 @@ def test_delayed_observation_is_exactly_the_one_delta_steps_earlier():
         np.testing.assert_array_equal(delayed[t], now[max(0, t - 6)])
 
 
+def test_info_state_is_the_undelayed_observation():
+    actions = np.random.default_rng(1).uniform(0, 1, (12, 6)).astype(np.float32)
+    now = _rollout(MuSimEnv(circles()), actions)
+    env = MuSimEnv(circles(), delay_ms=60.0)
+    _, info = env.reset(seed=0, options={"condition": 0})
+    states = [info["state"]]
+    for a in actions:
+        states.append(env.step(a)[-1]["state"])
+    np.testing.assert_array_equal(np.stack(states), np.stack(now))
+
+
 # --- resets and episodes ----------------------------------------------------------------------
 
 def test_reset_with_the_same_seed_is_reproducible():

@@ -26,6 +26,7 @@ from motorloop.train.sac import (
     load_checkpoint,
     nusim_loss,
     policy_from_checkpoint,
+    save_model,
     soft_update,
     temperature_loss,
     train,
@@ -419,6 +420,38 @@ def test_resumed_run_equals_the_uninterrupted_run(tmp_path):
     policy = policy_from_checkpoint(path)
     for a, b in zip(policy.parameters(), resumed.policy.parameters()):
         assert torch.equal(a, b)
+
+
+def test_keep_best_returns_the_evaluated_policy_with_the_lowest_mse_and_survives_resume(tmp_path):
+    settings = SACSettings(**{**TINY, "n_rounds": 6, "eval_every": 1, "keep": "best",
+                              "checkpoint_every": 2})
+    agent, curves = train(_make_elbow_env, settings)
+    evals = curves["eval_mse"].values
+    assert curves.attrs["kept_round"] == int(np.argmin(evals)) + 1
+    # the returned policy scores exactly the best evaluation, not the last one
+    kept = float(kinematic_mse(simulate(agent.policy, _make_elbow_env(), seed=settings.seed)).mean())
+    assert kept == evals.min() < evals[-1]
+    last, _ = train(_make_elbow_env, SACSettings(**{**TINY, "n_rounds": 6, "eval_every": 1}))
+    assert float(kinematic_mse(simulate(last.policy, _make_elbow_env())).mean()) == evals[-1]
+    path = tmp_path / "sac.pt"
+    train(_make_elbow_env, SACSettings(**{**TINY, "n_rounds": 3, "eval_every": 1, "keep": "best",
+                                          "checkpoint_every": 2}), checkpoint=path)
+    resumed, resumed_curves = train(_make_elbow_env, settings, checkpoint=path)
+    assert resumed_curves.attrs["kept_round"] == curves.attrs["kept_round"]
+    for a, b in zip(agent.policy.parameters(), resumed.policy.parameters()):
+        assert torch.equal(a, b)
+
+
+def test_a_model_file_holds_the_kept_policy_only(tmp_path):
+    agent, curves = train(_make_elbow_env, SACSettings(**{**TINY, "n_rounds": 2}))
+    save_model(tmp_path / "m.pt", agent, 2, {k: curves[k].values for k in curves.data_vars})
+    state = torch.load(tmp_path / "m.pt", weights_only=True)
+    assert set(state["agent"]) == {"policy"} and "buffer" not in state
+    policy = policy_from_checkpoint(tmp_path / "m.pt")
+    for a, b in zip(policy.parameters(), agent.policy.parameters()):
+        assert torch.equal(a, b)
+    with pytest.raises(ValueError, match="not a µSim SAC file"):  # not resumable
+        train(_make_elbow_env, SACSettings(**{**TINY, "n_rounds": 3}), checkpoint=tmp_path / "m.pt")
 
 
 def test_resume_with_other_settings_is_refused(tmp_path):

@@ -1,4 +1,5 @@
 # Config validation, derived constants and input functions shared by every rule file.
+import copy
 import hashlib
 from pathlib import Path
 
@@ -149,6 +150,46 @@ def p1_figure(name):
 MUSIM = config["musim"]
 MUSIM_TASK = {**MUSIM["task"], "speeds_hz": MUSIM["task"]["speeds_hz"]
               or config["synth"]["layouts"]["cycling"]["speeds_hz"]}
+
+
+MUSIM_CONTROLLERS = list(MUSIM["controllers"])
+
+
+def _changed(block, changes):
+    """``block`` with a controller's ``changes`` (one level down too: env.channels)."""
+    return {**block, **{k: ({**block[k], **v} if isinstance(v, dict) else v)
+                        for k, v in changes.items()}}
+
+
+def musim_controller(name):
+    """One controller's settings (musim.controllers): env, sac and the ηµSim block or None."""
+    spec = MUSIM["controllers"][name]
+    return {"env": _changed(MUSIM["env"], spec.get("env", {})),
+            "sac": _changed(MUSIM["sac"], spec.get("sac", {})),
+            "nusim": MUSIM["nusim"] if spec.get("nusim") else None}
+
+
+def _check_musim_controllers():
+    """Each controller's env and sac blocks must pass the schema that musim.env/sac pass."""
+    for name in MUSIM_CONTROLLERS:
+        settings = musim_controller(name)
+        trial = {**config, "musim": {**MUSIM, "env": settings["env"], "sac": settings["sac"]}}
+        try:
+            validate(copy.deepcopy(trial), schema="../schemas/config.schema.yaml")
+        except Exception as exc:
+            raise ValueError(f"config musim.controllers.{name}: {exc}") from None
+
+
+_check_musim_controllers()
+
+
+def musim_train_inputs(wildcards):
+    """The recordings, and the committed controller when the run loads one (use_pretrained)."""
+    inputs = {"recordings": musim_recordings()}
+    path = MUSIM["pretrained"].get(wildcards.controller) if MUSIM["use_pretrained"] else None
+    if path:
+        inputs["pretrained"] = path
+    return inputs
 
 
 def musim_first(wildcards):

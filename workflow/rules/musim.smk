@@ -5,11 +5,21 @@ MUSIM_CODE = ("steps/musim.py", "tasks/cycling.py", "envs/musim.py", "envs/musim
               "envs/musim_obs.py", "envs/musim_targets.py", "models/musim_controller.py",
               "train/sac.py", "train/musim_rollout.py")
 MUSIM_TARGETS = [
-    "results/p2_musim/models/musim_curves.nc",
-    "results/p2_musim/activity/musim.nc",
+    *expand("results/p2_musim/models/{controller}_curves.nc", controller=MUSIM_CONTROLLERS),
+    *expand("results/p2_musim/activity/{controller}.nc", controller=MUSIM_CONTROLLERS),
     *expand("results/p2_musim/tables/{table}.{ext}", table=("kinematics", "neural_fit"),
             ext=("csv", "nc")),
 ]
+if "nusim" in MUSIM_CONTROLLERS:
+    MUSIM_TARGETS += expand("results/p2_musim/tables/nusim_fit.{ext}", ext=("csv", "nc"))
+if "musim_delay" in MUSIM_CONTROLLERS:
+    MUSIM_TARGETS += expand("results/p2_musim/tables/delay.{ext}", ext=("csv", "nc"))
+
+
+wildcard_constraints:
+    controller="|".join(MUSIM_CONTROLLERS),
+
+
 # compare_musim reads the simulation and the recordings only: the analyses, not the training code
 MUSIM_ANALYSIS_CODE = ("steps/musim.py", "tasks/cycling.py", "analysis/_validation.py",
                        "analysis/pca.py", "analysis/cca.py", "analysis/lra.py",
@@ -18,24 +28,26 @@ MUSIM_ANALYSIS_CODE = ("steps/musim.py", "tasks/cycling.py", "analysis/_validati
 
 rule train_musim:
     input:
-        recordings=musim_recordings(),
+        unpack(musim_train_inputs),
     output:
-        model="results/p2_musim/models/musim.pt",
-        curves="results/p2_musim/models/musim_curves.nc",
+        model="results/p2_musim/models/{controller}.pt",
+        curves="results/p2_musim/models/{controller}_curves.nc",
     log:
-        "results/logs/train_musim/musim.log",
+        "results/logs/train_musim/{controller}.log",
     # Cached between runs (--cache; README); Snakemake forbids a benchmark here, so the
     # run summary times it from its log.
     cache:
         "omit-software"
-    # The stage's one long job (minutes on one core) needs only the cycling session: started
-    # first, it runs beside the P1 and P3 jobs instead of after them.
+    # The stage's long jobs (minutes each on one core) need only the cycling session: started
+    # first, they run beside the P1 and P3 jobs instead of after them.
     priority: 50
     params:
         session=MUSIM["session"],
-        env=MUSIM["env"],
+        controller="{controller}",
+        env=lambda wc: musim_controller(wc.controller)["env"],
+        sac=lambda wc: musim_controller(wc.controller)["sac"],
+        nusim=lambda wc: musim_controller(wc.controller)["nusim"],
         task=MUSIM_TASK,
-        sac=MUSIM["sac"],
         code=code_version(*MUSIM_CODE),
     resources:
         mem_mb=2000,
@@ -47,19 +59,20 @@ rule train_musim:
 
 rule simulate_musim:
     input:
-        model="results/p2_musim/models/musim.pt",
+        model="results/p2_musim/models/{controller}.pt",
         recordings=musim_recordings(),
     output:
-        "results/p2_musim/activity/musim.nc",
+        "results/p2_musim/activity/{controller}.nc",
     log:
-        "results/logs/simulate_musim/musim.log",
+        "results/logs/simulate_musim/{controller}.log",
     benchmark:
-        "results/benchmarks/simulate_musim/musim.tsv",
+        "results/benchmarks/simulate_musim/{controller}.tsv"
     params:
         session=MUSIM["session"],
-        env=MUSIM["env"],
+        controller="{controller}",
+        env=lambda wc: musim_controller(wc.controller)["env"],
         task=MUSIM_TASK,
-        seed=MUSIM["sac"]["seed"],
+        seed=lambda wc: musim_controller(wc.controller)["sac"]["seed"],
         code=code_version(*MUSIM_CODE),
     conda:
         ENV
@@ -69,7 +82,8 @@ rule simulate_musim:
 
 rule evaluate_musim:
     input:
-        activity="results/p2_musim/activity/musim.nc",
+        activity=expand("results/p2_musim/activity/{controller}.nc",
+                        controller=MUSIM_CONTROLLERS),
         recordings=musim_recordings(),
     output:
         csv=report("results/p2_musim/tables/kinematics.csv", caption="../report/p2_kinematics.rst",
@@ -78,12 +92,10 @@ rule evaluate_musim:
     log:
         "results/logs/evaluate_musim/kinematics.log",
     benchmark:
-        "results/benchmarks/evaluate_musim/kinematics.tsv",
+        "results/benchmarks/evaluate_musim/kinematics.tsv"
     params:
-        env=MUSIM["env"],
+        controllers={name: musim_controller(name) for name in MUSIM_CONTROLLERS},
         task=MUSIM_TASK,
-        sac=MUSIM["sac"],
-        seed=MUSIM["sac"]["seed"],
         code=code_version(*MUSIM_CODE),
     conda:
         ENV
@@ -106,6 +118,51 @@ rule compare_musim:
     params:
         analysis=MUSIM["analysis"],
         code=code_version(*MUSIM_ANALYSIS_CODE),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
+rule compare_nusim:
+    input:
+        nusim="results/p2_musim/activity/nusim.nc",
+        musim="results/p2_musim/activity/musim.nc",
+        recordings=musim_recordings(),
+    output:
+        csv=report("results/p2_musim/tables/nusim_fit.csv", caption="../report/p2_nusim_fit.rst",
+                   category=P2_CATEGORY, subcategory="Tables", labels={"table": "ηµSim fit"}),
+        nc="results/p2_musim/tables/nusim_fit.nc",
+    log:
+        "results/logs/compare_nusim/nusim_fit.log",
+    benchmark:
+        "results/benchmarks/compare_nusim/nusim_fit.tsv"
+    params:
+        nusim=MUSIM["nusim"],
+        task=MUSIM_TASK,
+        analysis=MUSIM["analysis"],
+        code=code_version(*MUSIM_ANALYSIS_CODE, "steps/musim_variants.py"),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
+rule analyse_delay:
+    input:
+        delayed="results/p2_musim/activity/musim_delay.nc",
+        undelayed="results/p2_musim/activity/musim.nc",
+    output:
+        csv=report("results/p2_musim/tables/delay.csv", caption="../report/p2_delay.rst",
+                   category=P2_CATEGORY, subcategory="Tables", labels={"table": "delay"}),
+        nc="results/p2_musim/tables/delay.nc",
+    log:
+        "results/logs/analyse_delay/delay.log",
+    benchmark:
+        "results/benchmarks/analyse_delay/delay.tsv"
+    params:
+        ridge_alpha=MUSIM["analysis"]["ridge_alpha"],
+        code=code_version(*MUSIM_ANALYSIS_CODE, "steps/musim_variants.py"),
     conda:
         ENV
     script:

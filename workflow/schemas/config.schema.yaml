@@ -680,7 +680,7 @@ properties:
     type: object
     additionalProperties: false
     description: P2 µSim (§2.1, §3.2-3.13), a SAC-trained controller tracking the recorded cycling kinematics
-    required: [session, env, task, sac, analysis]
+    required: [session, env, task, sac, analysis, controllers]
     properties:
       session: {type: string, minLength: 1, description: the cycling session whose preprocessed hand_pos the hand tracks}
       env:
@@ -760,6 +760,32 @@ properties:
           checkpoint_every: {type: integer, minimum: 1, default: 25, description: rounds between resume checkpoints}
           log_every: {type: integer, minimum: 1, default: 25, description: rounds between progress lines in the log}
           eval_every: {type: integer, minimum: 0, default: 25, description: rounds between deterministic evaluations (0 never)}
+          keep: {type: string, enum: [last, best], default: best, description: "the controller kept: the last round's policy, or the evaluated one with the lowest MSE on the training speeds (needs eval_every)"}
+      controllers:
+        type: object
+        description: "the controllers trained: name -> changes to musim.env and musim.sac; nusim: true constrains RNN units to the recorded neurons (ηµSim, musim.nusim)"
+        required: [musim]
+        propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_]*$"}
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          properties:
+            env: {type: object, description: changed musim.env settings}
+            sac: {type: object, description: changed musim.sac settings}
+            nusim: {type: boolean, default: false, description: "ηµSim: the first RNN units follow the recorded neurons on the training speeds (P2 §3.13)"}
+      nusim:
+        type: object
+        additionalProperties: false
+        default: {n_units: null}
+        description: ηµSim's constrained units (P2 §3.13)
+        properties:
+          n_units: {type: [integer, "null"], minimum: 1, default: null, description: "the first n recorded neurons follow the first n RNN units (null: all); each neuron is scaled to [0, 1] over the training speeds"}
+      use_pretrained: {type: boolean, default: false, description: "load the controllers listed in musim.pretrained (trained by this workflow with the same settings) instead of training them"}
+      pretrained:
+        type: object
+        default: {}
+        description: "controller name -> committed model file (workflow/checkpoints/p2/)"
+        additionalProperties: {type: string, minLength: 1}
       analysis:
         type: object
         additionalProperties: false

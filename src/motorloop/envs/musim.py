@@ -355,8 +355,11 @@ class MuSimEnv(gym.Env):
         return self._ring[(self._t - self.delay_steps) % n].copy()
 
     def _info(self, distance: float) -> dict:
+        # "state": this step's observation without the sensory delay (the delay experiment
+        # asks how well the RNN represents it)
         return {"condition": self._condition, "distance": distance,
-                "target": self._target_pos.copy()}
+                "target": self._target_pos.copy(),
+                "state": self._ring[self._t % self._ring.shape[0]].copy()}
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Start an episode: the arm at rest at its start pose, the target on the path's start."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +37,11 @@ def _recordings(path) -> xr.Dataset:
     if steps.size == 0 or not np.allclose(steps, steps[0]) or not steps[0] > 0:
         raise InputError(path, "time", "need at least 2 equally spaced, increasing time points")
     return ds
+
+
+def _unit_recordings(path) -> xr.Dataset:
+    """The session's recorded neurons, ``rates`` (condition, time, unit)."""
+    return read_artifact(path, dims={"rates": ("condition", "time", "unit")})
 
 
 def _speeds(recordings: xr.Dataset, params, path) -> np.ndarray:
@@ -124,16 +130,82 @@ def _activity(sim: xr.Dataset, recordings: xr.Dataset, speeds, splits, env: dict
 # steps
 
 
+def nusim_targets(recordings: xr.Dataset, train_speeds, n_units, path) -> xr.DataArray:
+    """What ηµSim's constrained units follow: the recorded neurons on the training speeds, each
+    scaled to [0, 1] by its minimum and maximum over them (P2 §3.13).
+
+    Returns the scaled rates (condition, time, unit) of every condition (the test speeds with
+    the training speeds' scaling) and, as attributes ``low`` and ``high``, each neuron's
+    minimum and maximum in its recorded units, to map the units back.
+    """
+    rates = recordings["rates"]
+    _finite(rates.values, path, "rates")
+    if n_units is not None:
+        if n_units > rates.sizes["unit"]:
+            raise InputError("config", "musim.nusim.n_units", f"{n_units} units, the recording "
+                             f"{path} has {rates.sizes['unit']}")
+        rates = rates.isel(unit=slice(0, n_units))
+    train = rates.isel(condition=list(train_speeds))
+    low, high = train.min(("condition", "time")), train.max(("condition", "time"))
+    if bool((high <= low).any()):
+        flat = rates["unit"].values[(high <= low).values].tolist()
+        raise InputError(path, "rates", f"units {flat} do not vary over the training speeds; "
+                         "ηµSim cannot scale them (musim.nusim.n_units)")
+    scaled = (rates - low) / (high - low)
+    return scaled.assign_attrs(low=low.values, high=high.values)
+
+
+def _recordings_for(env, scaled: xr.DataArray, conditions, path):
+    """ηµSim's :class:`~motorloop.train.sac.Recordings` for an env of ``conditions``: one row
+    per control step (the rates at step t sit at recorded time index t, as in simulate_musim)."""
+    from motorloop.train.sac import Recordings
+
+    rows = []
+    for k, c in enumerate(conditions):
+        steps = env.episode_steps(k)
+        values = np.full((steps, scaled.sizes["unit"]), np.nan)
+        have = min(steps, scaled.sizes["time"])
+        values[:have] = scaled.values[c, :have]
+        rows.append(values)
+    return Recordings(rows, units=list(range(scaled.sizes["unit"])), source=str(path))
+
+
+def _check_pretrained(path, settings, meta: dict) -> None:
+    """A committed controller must have been trained with this run's settings."""
+    from dataclasses import asdict
+
+    from motorloop.train.sac import MODEL_FORMAT, load_checkpoint
+
+    try:
+        state = load_checkpoint(path, (MODEL_FORMAT,))
+    except ValueError as exc:
+        raise InputError(path, "format", str(exc)) from exc
+    ignored = ("checkpoint_every", "log_every")
+    theirs, ours = state["settings"], asdict(settings)
+    for key in ours:
+        if key not in ignored and theirs.get(key) != ours[key]:
+            raise InputError(path, f"settings.{key}", f"trained with {theirs.get(key)!r}, this run "
+                             f"has {ours[key]!r}; train it here (musim.use_pretrained: false) or "
+                             "use matching settings")
+    for key, value in meta.items():
+        if state["meta"].get(key) != value:
+            raise InputError(path, f"meta.{key}", f"trained with {state['meta'].get(key)!r}, this "
+                             f"run has {value!r}; train it here (musim.use_pretrained: false) or "
+                             "use matching settings")
+
+
 def train_musim(inputs, outputs, params):
-    """Train the µSim controller with SAC on the training speeds (resumable after a kill).
+    """Train one µSim controller with SAC on the training speeds (resumable after a kill).
 
     The running checkpoint lives beside the output under a name that hashes the rule's
     parameters: a killed job resumes from it when rerun with the same settings (Snakemake
-    removes the incomplete output, not this file), and a changed setting starts afresh.
+    removes the incomplete output, not this file), and a changed setting starts afresh. With
+    ``pretrained`` among the inputs (``musim.use_pretrained``) the committed model file is
+    checked against the settings and taken as it is.
     """
     from motorloop.io.artifacts import sha256_of_params
     from motorloop.tasks.cycling import speed_splits
-    from motorloop.train.sac import EpisodeReplay, save_checkpoint, train
+    from motorloop.train.sac import MODEL_FORMAT, curves_dataset, load_checkpoint, save_model, train
 
     recordings = _recordings(inputs.recordings)
     speeds = _speeds(recordings, params["task"], inputs.recordings)
@@ -142,24 +214,47 @@ def train_musim(inputs, outputs, params):
     env = params["env"]
     full = _recorded_env(recordings, speeds, env, inputs.recordings)
     train_speeds = [c for c, split in enumerate(splits) if split == "train"]
-    log.info("training speeds %s Hz; tested: %s", speeds[train_speeds].tolist(),
-             {f"{s:g} Hz": split for s, split in zip(speeds, splits) if split != "train"})
-    resume = Path(outputs.model).parent / "resume" / f"musim-{sha256_of_params(params)[:12]}.pt"
-    meta = {"session": params["session"], "speeds_hz": speeds.tolist(),
-            "train_speeds": train_speeds}
-    agent, curves = train(
-        lambda: _subset_env(full, train_speeds, speeds, env, env["terminate_distance"]),
-        settings, eval_env=_subset_env(full, train_speeds, speeds, env), checkpoint=resume, meta=meta)
-    # The model file: networks, optimisers and curves, without the replay buffer of the
-    # running checkpoint (tens of MB), which only a resumed run needs.
-    save_checkpoint(outputs.model, agent, EpisodeReplay(settings.buffer_episodes),
-                    settings.n_rounds, {k: curves[k].values.tolist() for k in curves.data_vars},
-                    meta)
-    os.remove(resume)
-    curves.attrs.update(session=params["session"])
+    meta = {"controller": params["controller"], "session": params["session"],
+            "speeds_hz": speeds.tolist(), "train_speeds": train_speeds, "env": dict(env),
+            "nusim": params["nusim"]}
+    if inputs.get("pretrained"):
+        _check_pretrained(inputs.pretrained, settings, meta)
+        state = load_checkpoint(inputs.pretrained, (MODEL_FORMAT,))
+        shutil.copyfile(inputs.pretrained, outputs.model)
+        curves = curves_dataset(state["curves"], state["meta"].get("curve_attrs", {}))
+        log.info("%s: the committed controller %s (%d rounds)", params["controller"],
+                 inputs.pretrained, state["round"])
+    else:
+        log.info("%s: training speeds %s Hz; tested: %s", params["controller"],
+                 speeds[train_speeds].tolist(),
+                 {f"{s:g} Hz": split for s, split in zip(speeds, splits) if split != "train"})
+        constrained = None
+        if params["nusim"] is not None:
+            scaled = nusim_targets(_unit_recordings(inputs.recordings), train_speeds,
+                                   params["nusim"]["n_units"], inputs.recordings)
+            if scaled.sizes["unit"] > settings.n_rnn:
+                raise InputError("config", "musim.nusim.n_units", f"{scaled.sizes['unit']} "
+                                 f"recorded neurons ({inputs.recordings}) cannot each have one of "
+                                 f"the {settings.n_rnn} RNN units (musim.sac.n_rnn)")
+            train_env = _subset_env(full, train_speeds, speeds, env)
+            constrained = _recordings_for(train_env, scaled, train_speeds, inputs.recordings)
+            log.info("ηµSim: RNN units 0-%d follow the %d recorded neurons (weight %g)",
+                     scaled.sizes["unit"] - 1, scaled.sizes["unit"], settings.nusim_weight)
+        resume = Path(outputs.model).parent / "resume" / (
+            f"{params['controller']}-{sha256_of_params(params)[:12]}.pt")
+        agent, curves = train(
+            lambda: _subset_env(full, train_speeds, speeds, env, env["terminate_distance"]),
+            settings, recordings=constrained, eval_env=_subset_env(full, train_speeds, speeds, env),
+            checkpoint=resume, meta=meta)
+        save_model(outputs.model, agent, settings.n_rounds,
+                   {k: curves[k].values.tolist() for k in curves.data_vars},
+                   {**meta, "curve_attrs": dict(curves.attrs)})
+        os.remove(resume)
+    curves.attrs.update(session=params["session"], controller=params["controller"])
     write_artifact(curves, outputs.curves, attrs_for("train_musim", params, inputs))
-    log.info("final deterministic MSE on the training speeds %.3g cm2 after %d rounds",
-             float(curves["eval_mse"][-1]), curves.sizes["round"])
+    kept = int(curves.attrs["kept_round"])
+    log.info("kept round %d: deterministic MSE on the training speeds %.3g cm2 (%d rounds)",
+             kept, float(curves["eval_mse"][kept - 1]), curves.sizes["round"])
 
 
 def simulate_musim(inputs, outputs, params):
@@ -182,32 +277,41 @@ def simulate_musim(inputs, outputs, params):
                          f"values, the environment gives {env.observation_space.shape[0]}")
     sim = simulate(policy, env, seed=params["seed"])
     ds = _activity(sim, recordings, speeds, splits, params["env"])
-    ds.attrs.update(model="musim", session="musim", subject="model", task="cycling",
-                    recordings=params["session"])
+    ds.attrs.update(model=params["controller"], session=params["controller"], subject="model",
+                    task="cycling", recordings=params["session"], delay_steps=env.delay_steps,
+                    delay_ms=env.delay_steps * env.control_dt * 1000.0)
     write_artifact(ds, outputs[0], attrs_for("simulate_musim", params, inputs))
     log.info("activity %s; kinematic MSE per speed (cm2) %s", dict(ds["rates"].sizes),
              np.round(kinematic_mse(sim).values, 3).tolist())
 
 
 def evaluate_musim(inputs, outputs, params):
-    """Kinematic MSE (cm²) per speed and split: the trained controller, the hand held still at
-    its start, and the untrained controller of the same seed (the stage's quality bar)."""
+    """Kinematic MSE (cm²) per controller, speed and split: the trained controller, the hand
+    held still at its start, and the untrained controller of the same seed (the stage's quality
+    bar)."""
+    import pandas as pd
+
     from motorloop.tasks.cycling import kinematics_table
     from motorloop.train.musim_rollout import simulate
 
-    activity = read_artifact(inputs.activity, dims={"rates": ("condition", "time", "unit"),
-                                                    "hand": ("condition", "time", "axis")})
     recordings = _recordings(inputs.recordings)
     speeds = _speeds(recordings, params["task"], inputs.recordings)
-    env = _recorded_env(recordings, speeds, params["env"], inputs.recordings)
-    untrained = simulate(_untrained_policy(env, _settings(params["sac"])), env,
-                         seed=params["seed"])
-    table = kinematics_table(activity, untrained, activity["speed_hz"].values,
-                             activity["split"].values)
-    for row in table[table.level == "split"].itertuples():
-        log.info("%s: trained %.3g cm2, hold still %.3g (ratio %.3f), untrained %.3g "
-                 "(ratio %.4f)", row.split, row.trained, row.hold_still,
-                 row.trained_vs_hold_still, row.untrained, row.trained_vs_untrained)
+    tables = []
+    for (name, settings), path in zip(params["controllers"].items(), inputs.activity):
+        activity = read_artifact(path, dims={"rates": ("condition", "time", "unit"),
+                                             "hand": ("condition", "time", "axis")})
+        env = _recorded_env(recordings, speeds, settings["env"], inputs.recordings)
+        sac = _settings(settings["sac"])
+        untrained = simulate(_untrained_policy(env, sac), env, seed=sac.seed)
+        table = kinematics_table(activity, untrained, activity["speed_hz"].values,
+                                 activity["split"].values)
+        for row in table[table.level == "split"].itertuples():
+            log.info("%s %s: trained %.3g cm2, hold still %.3g (ratio %.3f), untrained %.3g "
+                     "(ratio %.4f)", name, row.split, row.trained, row.hold_still,
+                     row.trained_vs_hold_still, row.untrained, row.trained_vs_untrained)
+        tables.append(table.assign(controller=name))
+    table = pd.concat(tables, ignore_index=True)
+    table = table[["controller", *[c for c in table.columns if c != "controller"]]]
     ds = xr.Dataset.from_dataframe(table.rename_axis("row"))
     for name in ("trained", "hold_still", "untrained"):
         ds[name].attrs["units"] = "cm^2"

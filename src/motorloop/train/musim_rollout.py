@@ -49,6 +49,9 @@ class Episode:
         The hand at reset.
     rates : ndarray (L, n_rnn) or None
         RNN activity at each step (recorded on request).
+    states : ndarray (L, n_obs) or None
+        The observation each step would have without the env's sensory delay (recorded on
+        request; equal to ``obs[:-1]`` without delay).
     """
 
     obs: np.ndarray
@@ -61,6 +64,7 @@ class Episode:
     target: np.ndarray | None = None
     hand_start: np.ndarray | None = None
     rates: np.ndarray | None = None
+    states: np.ndarray | None = None
 
     @property
     def length(self) -> int:
@@ -105,8 +109,8 @@ def run_episodes(policy: MuSimPolicy, envs: Sequence, resets: Sequence[dict], *,
     n = len(envs)
     obs_rows, infos = zip(*(env.reset(**kw) for env, kw in zip(envs, resets)))
     logs = [{"obs": [o], "act": [], "rew": [], "dist": [], "hand": [], "target": [],
-             "rates": [], "scored": info["target"], "terminated": False} for o, info in
-            zip(obs_rows, infos)]
+             "rates": [], "states": [info["state"]], "scored": info["target"],
+             "terminated": False} for o, info in zip(obs_rows, infos)]
     starts = [_hand(env) if record else None for env in envs]
     axes = [list(env.targets.axes) for env in envs]
     active = np.ones(n, dtype=bool)
@@ -129,6 +133,7 @@ def run_episodes(policy: MuSimPolicy, envs: Sequence, resets: Sequence[dict], *,
                 log["hand"].append(_hand(envs[i]))
                 log["target"].append(log["scored"][axes[i]])
                 log["rates"].append(rates[i].copy())
+                log["states"].append(info["state"])
             log["scored"] = info["target"]
             log["obs"].append(o)
             new_obs[i] = o
@@ -144,7 +149,8 @@ def run_episodes(policy: MuSimPolicy, envs: Sequence, resets: Sequence[dict], *,
             condition=int(infos[i]["condition"]), distance=np.asarray(log["dist"]),
             hand=np.asarray(log["hand"]) if record else None,
             target=np.asarray(log["target"]) if record else None, hand_start=starts[i],
-            rates=np.asarray(log["rates"], np.float32) if record else None))
+            rates=np.asarray(log["rates"], np.float32) if record else None,
+            states=np.asarray(log["states"][:-1], np.float32) if record else None))
     return episodes
 
 
@@ -175,6 +181,8 @@ def simulate(policy: MuSimPolicy, env, conditions: Sequence[int] | None = None, 
     xarray.Dataset
         ``hand``, ``target`` (condition, time, axis; m), ``hand_start`` (condition, axis),
         ``excitation`` (condition, time, muscle), ``rates`` (condition, time, unit),
+        ``state`` (condition, time, feature): the observation without sensory delay at the step
+        whose ``rates`` it sits beside,
         ``reward``, ``distance`` (condition, time; m), ``steps`` (condition,); time in s after the
         episode's start (``time = (t + 1) dt`` for step t, when the hand is scored). Episodes
         shorter than the longest are padded with NaN.
@@ -195,6 +203,7 @@ def simulate(policy: MuSimPolicy, env, conditions: Sequence[int] | None = None, 
          "hand_start": (("condition", "axis"), np.stack([e.hand_start for e in episodes])),
          "excitation": (dims + ("muscle",), _padded([e.actions for e in episodes], width)),
          "rates": (dims + ("unit",), _padded([e.rates for e in episodes], width)),
+         "state": (dims + ("feature",), _padded([e.states for e in episodes], width)),
          "reward": (dims, _padded([e.rewards for e in episodes], width)),
          "distance": (dims, _padded([e.distance for e in episodes], width)),
          "steps": ("condition", np.array([e.length for e in episodes]))},

@@ -25,8 +25,10 @@ Data collection runs ``n_envs`` env copies in lockstep (:func:`~.musim_rollout.r
 *round* is one episode per env followed by ``updates_per_round`` updates. Each round draws its
 resets and action noise, and each update its episodes and noise, from a generator seeded by
 ``(seed, round[, update])``; a checkpoint at the end of a round holds the networks, the optimisers,
-the temperature, the replay buffer and the curves, so a run resumed from it continues exactly as
-the uninterrupted run.
+the temperature, the replay buffer, the curves and the best evaluated policy so far, so a run
+resumed from it continues exactly as the uninterrupted run. With ``keep: best`` the run returns
+the evaluated policy with the lowest deterministic MSE on the training conditions (the evaluation
+of a SAC policy swings from one evaluation to the next), else the last one.
 
 Neural constraints (§3.12) are added to the policy loss; ``T`` is the number of valid steps in the
 batch, ``u_t`` the feed-forward layer's activity, ``x_t`` the RNN's:
@@ -71,6 +73,7 @@ from motorloop.train.musim_rollout import Episode, kinematic_mse, run_episodes, 
 __all__ = [
     "CHECKPOINT_FORMAT",
     "CURVES",
+    "MODEL_FORMAT",
     "EpisodeBatch",
     "EpisodeReplay",
     "Recordings",
@@ -80,6 +83,8 @@ __all__ = [
     "load_checkpoint",
     "nusim_loss",
     "policy_from_checkpoint",
+    "save_checkpoint",
+    "save_model",
     "soft_update",
     "temperature_loss",
     "train",
@@ -88,11 +93,13 @@ __all__ = [
 log = logging.getLogger("motorloop")
 
 CHECKPOINT_FORMAT = "motorloop-p2-sac-checkpoint-1"
+MODEL_FORMAT = "motorloop-p2-sac-model-1"
 # Settings that do not change what a run computes; a resumed run may change them.
 _RESUMABLE = ("n_rounds", "checkpoint_every", "log_every", "eval_every")
 CURVES = ("env_steps", "updates", "episode_return", "kinematic_mse", "eval_mse", "loss_critic",
           "loss_policy", "loss_temperature", "alpha", "entropy", "reg_weights", "reg_rates",
           "reg_dynamics", "loss_nusim", "wall_s")
+KEEP = ("last", "best")
 _UPDATE_KEYS = ("loss_critic", "loss_policy", "loss_temperature", "entropy", "reg_weights",
                 "reg_rates", "reg_dynamics", "loss_nusim")
 
@@ -158,6 +165,10 @@ class SACSettings:
         Rounds between checkpoints and between progress lines.
     eval_every : int
         Rounds between deterministic evaluations on every condition (``eval_mse``; 0: never).
+    keep : {"last", "best"}
+        The policy a run returns: that of the last round, or the evaluated one with the lowest
+        ``eval_mse`` (needs ``eval_every``; the evaluation env holds only training conditions,
+        so this selection never sees a test condition).
     """
 
     n_rounds: int = 1000
@@ -186,6 +197,7 @@ class SACSettings:
     checkpoint_every: int = 10
     log_every: int = 10
     eval_every: int = 0
+    keep: str = "last"
 
     def __post_init__(self):
         for name in ("n_rounds", "eval_every", "seed"):
@@ -218,6 +230,10 @@ class SACSettings:
         if self.target_entropy is not None and not _is_number(self.target_entropy):
             raise ValueError(f"sac.target_entropy must be a number or None, got "
                              f"{self.target_entropy!r}")
+        if self.keep not in KEEP:
+            raise ValueError(f"sac.keep must be one of {KEEP}, got {self.keep!r}")
+        if self.keep == "best" and not self.eval_every:
+            raise ValueError("sac.keep: best needs evaluations (sac.eval_every >= 1)")
         if self.critic not in CRITIC_KINDS:
             raise ValueError(f"sac.critic must be one of {CRITIC_KINDS}, got {self.critic!r}")
         if not (_is_number(self.log_std_min) and _is_number(self.log_std_max)
@@ -598,40 +614,63 @@ def _dims(agent: SACAgent) -> dict:
 
 
 def save_checkpoint(path, agent: SACAgent, buffer: EpisodeReplay, rounds: int, curves: dict,
-                    meta: dict | None = None) -> None:
-    """Write a checkpoint atomically (temporary file + rename)."""
+                    meta: dict | None = None, best: dict | None = None) -> None:
+    """Write a resumable checkpoint atomically (temporary file + rename).
+
+    ``best`` is the run's best evaluated policy so far (``keep: best``): ``round``,
+    ``eval_mse`` and ``policy`` (a state dict).
+    """
+    _save(path, {"format": CHECKPOINT_FORMAT, "settings": asdict(agent.settings),
+                 "dims": _dims(agent), "agent": agent.state_dict(), "buffer": buffer.state_dict(),
+                 "round": int(rounds), "curves": _plain_curves(curves),
+                 "meta": dict(meta or {}), "best": best})
+
+
+def save_model(path, agent: SACAgent, rounds: int, curves: dict, meta: dict | None = None) -> None:
+    """Write the trained controller: its policy, settings, sizes, curves and ``meta``.
+
+    Without critics, optimisers or replay (a run continues only from :func:`save_checkpoint`'s
+    files), so a model file is small enough to commit.
+    """
+    _save(path, {"format": MODEL_FORMAT, "settings": asdict(agent.settings),
+                 "dims": _dims(agent), "agent": {"policy": agent.policy.state_dict()},
+                 "round": int(rounds), "curves": _plain_curves(curves),
+                 "meta": dict(meta or {})})
+
+
+def _plain_curves(curves: dict) -> dict:
+    return {k: [float(x) for x in v] for k, v in curves.items()}
+
+
+def _save(path, state: dict) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    state = {"format": CHECKPOINT_FORMAT, "settings": asdict(agent.settings),
-             "dims": _dims(agent), "agent": agent.state_dict(), "buffer": buffer.state_dict(),
-             "round": int(rounds), "curves": {k: [float(x) for x in v] for k, v in curves.items()},
-             "meta": dict(meta or {})}
     tmp = path.with_name(f".{path.name}.tmp")
     torch.save(state, tmp)
     os.replace(tmp, path)
 
 
-def load_checkpoint(path) -> dict:
-    """Read a µSim SAC checkpoint (``weights_only=True``).
+def load_checkpoint(path, formats: Sequence[str] = (CHECKPOINT_FORMAT,)) -> dict:
+    """Read a µSim SAC checkpoint (``weights_only=True``) of one of ``formats``.
 
     Raises
     ------
     ValueError
-        If the file is unreadable or not a µSim SAC checkpoint.
+        If the file is unreadable or not of those formats.
     """
     path = Path(path)
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises several types for unreadable files
         raise ValueError(f"{path}: not a readable checkpoint ({exc})") from exc
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(f"{path}: not a µSim SAC checkpoint (format {CHECKPOINT_FORMAT})")
+    if not isinstance(state, dict) or state.get("format") not in formats:
+        raise ValueError(f"{path}: not a µSim SAC file (format {' or '.join(formats)})")
     return state
 
 
 def policy_from_checkpoint(path) -> MuSimPolicy:
     """The trained policy of a checkpoint, ready for :func:`~.musim_rollout.simulate`."""
-    state = load_checkpoint(path)
+    state = load_checkpoint(path, (MODEL_FORMAT, CHECKPOINT_FORMAT))
     s, d = SACSettings(**state["settings"]), state["dims"]
     policy = MuSimPolicy(d["n_obs"], d["n_actions"], s.n_ff, s.n_rnn, d["action_low"],
                          d["action_high"], s.log_std_min, s.log_std_max)
@@ -713,9 +752,12 @@ def train(make_env: Callable[[], object], settings: SACSettings, *,
     Returns
     -------
     agent : SACAgent
+        With the policy that ``settings.keep`` selects (critics and optimisers as of the last
+        round).
     curves : xarray.Dataset
         Over ``round``: :data:`CURVES` (``env_steps``, ``updates`` cumulative; means over the
-        round's episodes and updates; NaN where a round had no update or no evaluation).
+        round's episodes and updates; NaN where a round had no update or no evaluation);
+        attribute ``kept_round``: the round whose policy ``agent`` holds.
         ``kinematic_mse`` is that of the round's exploring episodes, each over the steps it ran;
         ``eval_mse`` that of the deterministic controller on every condition of ``eval_env``.
     """
@@ -731,13 +773,13 @@ def train(make_env: Callable[[], object], settings: SACSettings, *,
         agent.recordings = (values, has, torch.tensor([int(u) for u in recordings.units]))
     buffer = EpisodeReplay(s.buffer_episodes)
     curves = {k: [] for k in CURVES}
-    start = 0
+    start, best = 0, None
     if checkpoint is not None and Path(checkpoint).is_file():
         state = load_checkpoint(checkpoint)
         _check_resumable(checkpoint, state, agent)
         agent.load_state_dict(state["agent"])
         buffer.load_state_dict(state["buffer"])
-        start = int(state["round"])
+        start, best = int(state["round"]), state.get("best")
         curves = {k: list(state["curves"][k]) for k in CURVES}
         log.info("resumed from %s at round %d", checkpoint, start)
     steps = int(curves["env_steps"][-1]) if start else 0
@@ -760,6 +802,10 @@ def train(make_env: Callable[[], object], settings: SACSettings, *,
         eval_mse = math.nan
         if s.eval_every and (r + 1) % s.eval_every == 0:
             eval_mse = float(kinematic_mse(simulate(agent.policy, eval_env, seed=s.seed)).mean())
+            if s.keep == "best" and (best is None or eval_mse < best["eval_mse"]):
+                best = {"round": r + 1, "eval_mse": eval_mse,
+                        "policy": {k: v.detach().clone()
+                                   for k, v in agent.policy.state_dict().items()}}
         elapsed += time.perf_counter() - t0
         record = {"env_steps": steps, "updates": updates,
                   "episode_return": float(np.mean([e.rewards.sum() for e in episodes])),
@@ -777,6 +823,12 @@ def train(make_env: Callable[[], object], settings: SACSettings, *,
         if on_round is not None:
             on_round(r, record)
         if checkpoint is not None and ((r + 1) % s.checkpoint_every == 0 or r + 1 == s.n_rounds):
-            save_checkpoint(checkpoint, agent, buffer, r + 1, curves, meta)
+            save_checkpoint(checkpoint, agent, buffer, r + 1, curves, meta, best)
     attrs = {k: (str(v) if v is None else v) for k, v in asdict(s).items()}
+    attrs["kept_round"] = len(curves["wall_s"])
+    if s.keep == "best" and best is not None:
+        agent.policy.load_state_dict(best["policy"])
+        attrs["kept_round"] = int(best["round"])
+        log.info("kept the policy of round %d (deterministic MSE %.3g cm2 on the training "
+                 "conditions)", best["round"], best["eval_mse"])
     return agent, curves_dataset(curves, attrs)
