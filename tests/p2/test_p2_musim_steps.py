@@ -77,12 +77,16 @@ def _recordings(path, nan_at=None):
     return path
 
 
-def _train(tmp_path, recordings, sac=SAC):
+def _train(tmp_path, recordings, sac=SAC, nusim=None, pretrained=None, name="musim"):
     tmp_path.mkdir(exist_ok=True)
-    inputs = Namedlist(fromdict={"recordings": str(recordings)})
-    outputs = Namedlist(fromdict={"model": str(tmp_path / "musim.pt"),
-                                  "curves": str(tmp_path / "musim_curves.nc")})
-    train_musim(inputs, outputs, {"session": "D_cycling", "env": ENV, "task": TASK, "sac": sac})
+    inputs = {"recordings": str(recordings)}
+    if pretrained is not None:
+        inputs["pretrained"] = str(pretrained)
+    outputs = Namedlist(fromdict={"model": str(tmp_path / f"{name}.pt"),
+                                  "curves": str(tmp_path / f"{name}_curves.nc")})
+    train_musim(Namedlist(fromdict=inputs), outputs,
+                {"session": "D_cycling", "controller": name, "env": ENV, "task": TASK,
+                 "sac": sac, "nusim": nusim})
     return outputs
 
 
@@ -107,7 +111,7 @@ def test_train_simulate_evaluate_write_the_stage_outputs_and_repeat_exactly(tmp_
     assert curves.sizes["round"] == 2
     assert not list((tmp_path / "resume").glob("*.pt"))  # the running checkpoint is gone
     inputs = Namedlist(fromdict={"model": trained.model, "recordings": str(recordings)})
-    params = {"session": "D_cycling", "env": ENV, "task": TASK, "seed": 3}
+    params = {"session": "D_cycling", "controller": "musim", "env": ENV, "task": TASK, "seed": 3}
     activity = [tmp_path / f"activity{k}.nc" for k in range(2)]
     for path in activity:
         simulate_musim(inputs, Namedlist([str(path)]), params)
@@ -115,7 +119,7 @@ def test_train_simulate_evaluate_write_the_stage_outputs_and_repeat_exactly(tmp_
                      for p in activity)
     xr.testing.assert_identical(first.drop_attrs(), second.drop_attrs())
     assert first.sizes == {"condition": 3, "time": 30, "unit": 8, "axis": 2, "muscle": 6,
-                           "hand_pos_channel": 2}
+                           "hand_pos_channel": 2, "feature": 3}  # hand - target (2), speed
     np.testing.assert_allclose(first.time, np.arange(30) * 0.01 + 0.005)
     assert first.split.values.tolist() == ["train", "interpolated", "train"]
     # hand_pos: the simulated hand in the recordings' frame (mm); its error is the model's
@@ -123,10 +127,18 @@ def test_train_simulate_evaluate_write_the_stage_outputs_and_repeat_exactly(tmp_
     err_mm = np.linalg.norm(first.hand_pos - rec.hand_pos, axis=-1)
     np.testing.assert_allclose(err_mm, first.distance * 1000, rtol=1e-6)
     out = Namedlist(fromdict={"csv": str(tmp_path / "k.csv"), "nc": str(tmp_path / "k.nc")})
-    evaluate_musim(Namedlist(fromdict={"activity": str(activity[0]),
-                                       "recordings": str(recordings)}), out,
-                   {"env": ENV, "task": TASK, "sac": SAC, "seed": 3})
+    controllers = {"musim": {"env": ENV, "sac": SAC, "nusim": None},
+                   "again": {"env": ENV, "sac": SAC, "nusim": None}}
+    inputs = Namedlist([*map(str, activity), str(recordings)])  # as Snakemake flattens expand()
+    inputs._set_name("activity", 0, 2)
+    inputs._set_name("recordings", 2)
+    evaluate_musim(inputs, out,
+                   {"controllers": controllers, "task": TASK})
     table = pd.read_csv(out.csv)
+    assert table.controller.tolist() == ["musim"] * 5 + ["again"] * 5
+    again = table[table.controller == "again"].drop(columns=["controller", "row"])
+    table = table[table.controller == "musim"].drop(columns=["controller", "row"])
+    pd.testing.assert_frame_equal(table, again.set_index(table.index))  # same activity, same scores
     assert table.split.tolist() == ["train", "interpolated", "train", "train", "interpolated"]
     assert np.isfinite(table[["trained", "hold_still", "untrained"]].values).all()
     expected = (first.distance ** 2).mean("time").values * 1e4
@@ -163,3 +175,55 @@ def test_a_killed_training_resumes_from_its_checkpoint_and_ends_as_an_uninterrup
     assert "resumed from" in caplog.text and "at round 1" in caplog.text
     a, b = (torch.load(o.model, weights_only=True)["agent"]["policy"] for o in (whole, resumed))
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+# --- ηµSim and committed controllers -------------------------------------------------------------
+
+def test_nusim_targets_scale_each_neuron_to_0_1_over_the_training_speeds(tmp_path):
+    from motorloop.steps.musim import nusim_targets
+
+    rates = xr.DataArray(np.arange(3 * 4 * 2, dtype=float).reshape(3, 4, 2),
+                         dims=("condition", "time", "unit"))
+    rates[..., 1] *= -2.0
+    scaled = nusim_targets(xr.Dataset({"rates": rates}), [0, 2], None, "rec.nc")
+    train = scaled.isel(condition=[0, 2])
+    np.testing.assert_allclose(train.min(("condition", "time")), 0.0)
+    np.testing.assert_allclose(train.max(("condition", "time")), 1.0)
+    # mapped back with low/high, the scaled rates are the recording again (test speed too)
+    back = scaled.attrs["low"] + (scaled.attrs["high"] - scaled.attrs["low"]) * scaled.values
+    np.testing.assert_allclose(back, rates.values)
+    assert nusim_targets(xr.Dataset({"rates": rates}), [0, 2], 1, "rec.nc").sizes["unit"] == 1
+    with pytest.raises(InputError, match="config: musim.nusim.n_units: 3 units, the recording "
+                                         "rec.nc has 2"):
+        nusim_targets(xr.Dataset({"rates": rates}), [0, 2], 3, "rec.nc")
+    flat = rates.copy()
+    flat[..., 0] = 1.0
+    with pytest.raises(InputError, match=r"rec.nc: rates: units \[0\] do not vary"):
+        nusim_targets(xr.Dataset({"rates": flat}), [0, 2], None, "rec.nc")
+
+
+def test_nusim_training_ties_the_first_units_to_the_recorded_neurons(tmp_path, caplog):
+    recordings = _recordings(tmp_path / "D_cycling.nc")
+    with caplog.at_level("INFO", logger="motorloop"):
+        trained = _train(tmp_path, recordings, nusim={"n_units": None}, name="nusim")
+    assert "RNN units 0-4 follow the 5 recorded neurons" in caplog.text
+    curves = read_artifact(trained.curves)
+    assert (curves.loss_nusim.dropna("round") > 0).all()
+    with pytest.raises(InputError, match=r"config: musim.nusim.n_units: 5 recorded neurons .* "
+                                         r"the 4 RNN units"):
+        _train(tmp_path / "small", recordings, {**SAC, "n_rnn": 4}, nusim={"n_units": None})
+
+
+def test_a_committed_controller_is_taken_as_it_is_and_only_with_the_same_settings(tmp_path):
+    recordings = _recordings(tmp_path / "D_cycling.nc")
+    trained = _train(tmp_path / "here", recordings)
+    loaded = _train(tmp_path / "loaded", recordings, pretrained=trained.model)
+    assert open(loaded.model, "rb").read() == open(trained.model, "rb").read()
+    xr.testing.assert_identical(read_artifact(loaded.curves).drop_attrs(),
+                                read_artifact(trained.curves).drop_attrs())
+    with pytest.raises(InputError, match=rf"{trained.model}: settings.lr: trained with 0.001, "
+                                         "this run has 0.0003; train it here"):
+        _train(tmp_path / "other", recordings, {**SAC, "lr": 3e-4}, pretrained=trained.model)
+    with pytest.raises(InputError, match=rf"{trained.model}: meta.nusim: trained with None"):
+        _train(tmp_path / "other", recordings, nusim={"n_units": None}, pretrained=trained.model)
+    assert not (tmp_path / "other" / "musim.pt").exists()
