@@ -3,8 +3,10 @@
 import re
 
 import pytest
+import yaml
 
 from motorloop.io.artifacts import read_artifact
+from tests.conftest import ROOT
 from tests.workflow.conftest import snakemake
 
 pytestmark = pytest.mark.workflow
@@ -60,12 +62,36 @@ def test_musim_stage_writes_its_model_activity_and_kinematics_table(tiny_run, co
                                    "excitation": ("condition", "time", "muscle")})
     speeds = config["synth"]["layouts"]["cycling"]["speeds_hz"]
     assert activity.speed_hz.values.tolist() == speeds
-    table = pd.read_csv(p2 / "tables/kinematics.csv")
-    assert table[table.level == "speed"].speed_hz.tolist() == speeds
-    assert table[table.level == "split"].split.tolist() == ["train", "interpolated",
-                                                             "extrapolated"]
-    assert (table[["trained", "hold_still", "untrained"]] > 0).all().all()
+    controllers = list(config["musim"]["controllers"])
+    tables = pd.read_csv(p2 / "tables/kinematics.csv")
+    assert tables.controller.unique().tolist() == controllers
+    for _, table in tables.groupby("controller"):
+        assert table[table.level == "speed"].speed_hz.tolist() == speeds
+        assert table[table.level == "split"].split.tolist() == ["train", "interpolated",
+                                                                 "extrapolated"]
+    assert (tables[["trained", "hold_still", "untrained"]] > 0).all().all()
     read_artifact(p2 / "tables/kinematics.nc")
+    for name in controllers:
+        assert read_artifact(p2 / f"activity/{name}.nc").attrs["model"] == name
+    delayed = read_artifact(p2 / "activity/musim_delay.nc")
+    assert delayed.attrs["delay_steps"] == 6  # 60 ms of 10 ms control steps
+
+
+def test_musim_variants_write_the_nusim_fit_delay_table_and_figure_3(tiny_run, config):
+    import pandas as pd
+
+    p2 = tiny_run / "results/p2_musim"
+    fit = pd.read_csv(p2 / "tables/nusim_fit.csv", keep_default_na=False)
+    assert set(fit.model) == {"nusim", "musim_lra", "emg_lra"}
+    tiny = yaml.safe_load((ROOT / "profiles/tiny.yaml").read_text())
+    per_neuron = fit[(fit.analysis == "r2_per_neuron") & (fit.model == "nusim")
+                     & (fit.split == "seen")]
+    assert len(per_neuron) == tiny["musim"]["nusim"]["n_units"]
+    delay = pd.read_csv(p2 / "tables/delay.csv")
+    assert delay.controller.unique().tolist() == ["musim_delay", "musim"]
+    assert delay.delay_ms.unique().tolist() == [60.0, 0.0]
+    assert delay[["r2_present_state", "r2_received_state"]].notna().all().all()
+    assert (p2 / "figures/fig3.png").is_file()
 
 
 def test_musim_neural_fit_table_scores_every_split_model_and_analysis(tiny_run, config):

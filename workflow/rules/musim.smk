@@ -11,7 +11,8 @@ MUSIM_TARGETS = [
             ext=("csv", "nc")),
 ]
 if "nusim" in MUSIM_CONTROLLERS:
-    MUSIM_TARGETS += expand("results/p2_musim/tables/nusim_fit.{ext}", ext=("csv", "nc"))
+    MUSIM_TARGETS += [*expand("results/p2_musim/tables/nusim_fit.{ext}", ext=("csv", "nc")),
+                      "results/p2_musim/figures/fig3.png"]
 if "musim_delay" in MUSIM_CONTROLLERS:
     MUSIM_TARGETS += expand("results/p2_musim/tables/delay.{ext}", ext=("csv", "nc"))
 
@@ -163,6 +164,29 @@ rule analyse_delay:
     params:
         ridge_alpha=MUSIM["analysis"]["ridge_alpha"],
         code=code_version(*MUSIM_ANALYSIS_CODE, "steps/musim_variants.py"),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
+rule plot_p2_fig3:
+    input:
+        nusim="results/p2_musim/activity/nusim.nc",
+        recordings=musim_recordings(),
+        fit="results/p2_musim/tables/nusim_fit.csv",
+    output:
+        png=report("results/p2_musim/figures/fig3.png", caption="../report/p2_fig3.rst",
+                   category=P2_CATEGORY, subcategory="Figures", labels={"figure": "fig3"}),
+        data="results/p2_musim/figures/fig3.nc",
+    log:
+        "results/logs/plot_p2_fig3/fig3.log",
+    benchmark:
+        "results/benchmarks/plot_p2_fig3/fig3.tsv"
+    params:
+        nusim=MUSIM["nusim"],
+        code=code_version("steps/musim_variants.py", "steps/musim.py", "figures/p2_nusim.py",
+                          "figures/style.py"),
     conda:
         ENV
     script:

@@ -20,7 +20,7 @@ import pandas as pd
 import xarray as xr
 
 from motorloop.errors import InputError
-from motorloop.io.artifacts import read_artifact, write_table
+from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
 from motorloop.steps.musim import (_finite, _on_activity_grid, _predictors, _unit_recordings,
                                    nusim_targets)
@@ -105,23 +105,19 @@ def compare_nusim(inputs, outputs, params):
         raise InputError(inputs.nusim, "split", f"{list(splits)}, the config's training speeds "
                          f"give {expected}")
     train = np.flatnonzero(splits == "train")
-    scaled = nusim_targets(recordings, train, params["nusim"]["n_units"], inputs.recordings)
-    n = scaled.sizes["unit"]
-    recorded = recordings["rates"].values[..., :n]
-    for name, ds, path in (("nusim", nusim, inputs.nusim), ("musim", musim, inputs.musim)):
+    for ds, path in ((nusim, inputs.nusim), (musim, inputs.musim)):
         _finite(ds["rates"].values, path, "rates")
     if musim.sizes["time"] != nusim.sizes["time"]:
         raise InputError(inputs.musim, "time", f"{musim.sizes['time']} time points, "
                          f"{inputs.nusim} has {nusim.sizes['time']}")
-    if nusim.sizes["unit"] < n:
-        raise InputError(inputs.nusim, "unit", f"{nusim.sizes['unit']} RNN units, fewer than the "
-                         f"{n} constrained neurons")
-    low, high = scaled.attrs["low"], scaled.attrs["high"]
+    direct, recorded = _nusim_prediction(nusim, recordings, train, params["nusim"]["n_units"],
+                                         (inputs.nusim, inputs.recordings))
+    n = recorded.shape[-1]
     target = xr.DataArray(recorded, dims=_NEURAL)
     alpha = params["analysis"]["ridge_alpha"]
     emg = _predictors(recordings, ["emg"], inputs.recordings)
     predictions = {
-        "nusim": low + (high - low) * nusim["rates"].values[..., :n],
+        "nusim": direct,
         "musim_lra": ridge_lra(musim["rates"], target, "leave_one_condition_out",
                                alpha)["prediction"].values,
         "emg_lra": ridge_lra(emg, target, "leave_one_condition_out", alpha)["prediction"].values,
@@ -219,3 +215,35 @@ def analyse_delay(inputs, outputs, params):
     ds = xr.Dataset.from_dataframe(table.rename_axis("row"))
     ds["kinematic_mse"].attrs["units"] = "cm^2"
     write_table(ds, outputs.csv, outputs.nc, attrs_for("analyse_delay", params, inputs))
+
+
+def _nusim_prediction(nusim: xr.Dataset, recordings: xr.Dataset, train_speeds, n_units, paths):
+    """ηµSim's constrained units mapped back to the recorded units, and those recordings."""
+    nusim_path, recordings_path = paths
+    scaled = nusim_targets(recordings, train_speeds, n_units, recordings_path)
+    n = scaled.sizes["unit"]
+    if nusim.sizes["unit"] < n:
+        raise InputError(nusim_path, "unit",
+                         f"{nusim.sizes['unit']} RNN units, fewer than the {n} constrained neurons")
+    low, high = scaled.attrs["low"], scaled.attrs["high"]
+    return low + (high - low) * nusim["rates"].values[..., :n], recordings["rates"].values[..., :n]
+
+
+def plot_p2_fig3(inputs, outputs, params):
+    """Fig. 3: ηµSim's kinematics and units against the recorded neurons."""
+    from motorloop.figures.p2_nusim import fig3_data, plot_fig3
+    from motorloop.figures.style import save_figure
+
+    nusim = read_artifact(inputs.nusim, dims={"rates": _NEURAL, "hand_pos": (
+        "condition", "time", "hand_pos_channel"), "split": ("condition",)})
+    recordings = _on_activity_grid(nusim, read_artifact(inputs.recordings, dims={
+        "rates": _NEURAL, "hand_pos": ("condition", "time", "hand_pos_channel")}),
+        (inputs.nusim, inputs.recordings))
+    train = np.flatnonzero(nusim["split"].values.astype(str) == "train")
+    predicted, recorded = _nusim_prediction(nusim, recordings, train, params["nusim"]["n_units"],
+                                            (inputs.nusim, inputs.recordings))
+    fit = pd.read_csv(inputs.fit, keep_default_na=False, dtype={"unit": str})
+    fit["score"] = pd.to_numeric(fit["score"])
+    data = fig3_data(nusim, recordings["hand_pos"], fit, predicted, recorded)
+    write_artifact(data, outputs.data, attrs_for("plot_p2_fig3", params, inputs))
+    save_figure(plot_fig3(data), outputs.png)
