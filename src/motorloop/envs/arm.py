@@ -9,7 +9,9 @@ chooses the effector, builds the feedback vector of P1 §2.1.2 and adds its nois
 perturbed by Gaussian noise (sd 0.10 in training, 0 at test).
 
 Noise comes from a ``torch.Generator`` that the caller owns instead of MotorNet's numpy generator,
-so that a training run is one reproducible random stream whose state a checkpoint can save.
+so that a training run is one reproducible random stream whose state a checkpoint can save. The
+generator is a CPU one and the draws move to the arm's device (``env.to(device)``, or the
+controller's), so a CUDA run draws the same noise as a CPU run.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ import torch
 from motornet.effector import RigidTendonArm26
 from motornet.environment import Environment
 from motornet.muscle import RigidTendonHillMuscle
+
+from motorloop.device import randn
 
 N_MUSCLES = 6
 N_FEEDBACK = 2 * N_MUSCLES + 2
@@ -98,6 +102,17 @@ class ArmEnv(Environment):
         self._noise = 0.0
         self._generator: torch.Generator | None = None
 
+    def _apply(self, fn, recurse=True):
+        # MotorNet's modules keep their device in a plain attribute that only their own .to()
+        # sets, and a parent's .to() (e.g. the controller's) calls _apply, never .to(): follow
+        # the buffers, so that the states MotorNet creates land on the buffers' device.
+        out = super()._apply(fn, recurse)
+        device = self._proprio_scale.device
+        for module in self.modules():
+            if hasattr(module, "_device"):
+                module._device = device
+        return out
+
     def _get_obs_size(self) -> int:
         return N_FEEDBACK
 
@@ -119,8 +134,7 @@ class ArmEnv(Environment):
         else:
             fb = self._history[-1]
         if self._noise > 0:
-            fb = fb + self._noise * torch.randn(fb.shape, generator=self._generator,
-                                                dtype=fb.dtype, device=fb.device)
+            fb = fb + self._noise * randn(fb.shape, self._generator, fb.device, fb.dtype)
         return fb
 
     def _push_history(self) -> None:
@@ -149,7 +163,7 @@ class ArmEnv(Environment):
         joint_state = options.get("joint_state")
         if joint_state is None:
             raise ValueError("ArmEnv.reset needs options['joint_state'] (batch, 2) in rad")
-        joint_state = torch.as_tensor(joint_state, dtype=torch.float32)
+        joint_state = torch.as_tensor(joint_state, dtype=torch.float32, device=self.device)
         if joint_state.ndim != 2 or joint_state.shape[1] not in (2, 4):
             raise ValueError(f"joint_state must be (batch, 2) or (batch, 4), got "
                              f"{tuple(joint_state.shape)}")
@@ -160,7 +174,7 @@ class ArmEnv(Environment):
         self.effector.reset(options={"batch_size": joint_state.shape[0],
                                      "joint_state": joint_state})
         self.elapsed = 0.0
-        self.goal = torch.zeros((joint_state.shape[0], 2))
+        self.goal = torch.zeros((joint_state.shape[0], 2), device=self.device)
         # before the first step a delayed channel reports the initial state, as in MotorNet
         self._history = [self._current_feedback()] * (1 + max(self.delay_steps.values()))
         return self._delayed_feedback(), {"states": self.states}

@@ -17,6 +17,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from motorloop.device import randn
 from motorloop.envs.arm import N_FEEDBACK, ArmEnv
 from motorloop.models.ei_rnn import EIRNN
 from motorloop.models.task_net import TaskNet
@@ -61,6 +62,12 @@ class Controller(nn.Module):
             raise ValueError(f"RNN dt {rnn.dt} s differs from the arm's {env.dt} s")
         self.rnn, self.task_net, self.env = rnn, task_net, env
 
+    @property
+    def device(self) -> torch.device:
+        """The device of the model's tensors; ``controller.to(device)`` moves RNN, task net and
+        arm together."""
+        return self.rnn.w_rec.device
+
     def model_state_dict(self) -> dict:
         """The trained parameters only (RNN and task net), as checkpoints store them."""
         return {f"rnn.{k}": v for k, v in self.rnn.state_dict().items()} | {
@@ -97,12 +104,15 @@ class Controller(nn.Module):
             Training conditions: recurrent noise, feedback noise and a random h0 (False: all
             zero, the test conditions of P1).
         generator : torch.Generator
-            Source of every random draw of this rollout (required when ``noise``).
+            Source of every random draw of this rollout (required when ``noise``): a CPU
+            generator whatever the controller's device, so every device draws the same numbers.
+            The inputs go to the controller's device and so do the returned series.
         feedback_noise : float, optional
             Override the environment's feedback noise sd (used only when ``noise``).
         """
-        joint0 = torch.as_tensor(np.asarray(joint0), dtype=torch.float32)
-        task_input = torch.as_tensor(np.asarray(task_input), dtype=torch.float32)
+        joint0 = torch.as_tensor(np.asarray(joint0), dtype=torch.float32, device=self.device)
+        task_input = torch.as_tensor(np.asarray(task_input), dtype=torch.float32,
+                                     device=self.device)
         if task_input.ndim != 3 or task_input.shape[0] != joint0.shape[0]:
             raise ValueError(f"task_input must be (batch={joint0.shape[0]}, time, channels), got "
                              f"{tuple(task_input.shape)}")
@@ -124,8 +134,8 @@ class Controller(nn.Module):
         w_out_t = rnn.w_out.t()
         drive = self.task_net(task_input) @ rnn.w_in[:, N_FEEDBACK:].t() + rnn.b  # (B, T, N)
         if noise and rnn.sigma_rec > 0:
-            drive = drive + (rnn.noise_gain * rnn.sigma_rec) * torch.randn(
-                (b, t_len, rnn.n_units), generator=generator)
+            drive = drive + (rnn.noise_gain * rnn.sigma_rec) * randn(
+                (b, t_len, rnn.n_units), generator, self.device)
         drive = drive.unbind(1)
         h = rnn.initial_state(b, generator, random=noise)
         alpha, n_exc = rnn.alpha, rnn.n_exc

@@ -22,6 +22,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from motorloop.device import randn
+
 MIN_UNITS = 10  # the CCA of P1 reduces each population to 10 PCs; fewer units cannot be compared
 
 
@@ -145,11 +147,12 @@ class EIRNN(nn.Module):
 
     def initial_state(self, batch_size: int, generator: torch.Generator | None = None,
                       random: bool = True) -> torch.Tensor:
-        """h0 ~ N(0, h0_std^2) per trial (zeros when ``random`` is False)."""
+        """h0 ~ N(0, h0_std^2) per trial (zeros when ``random`` is False), on the model's
+        device, drawn from the CPU ``generator`` (:func:`motorloop.device.randn`)."""
         shape = (batch_size, self.n_units)
         if not random or self.h0_std == 0:
             return torch.zeros(shape, device=self.w_rec.device)
-        return self.h0_std * torch.randn(shape, generator=generator, device=self.w_rec.device)
+        return self.h0_std * randn(shape, generator, self.w_rec.device)
 
     def input_drive(self, u: torch.Tensor) -> torch.Tensor:
         """``W_in u + b`` for inputs (..., n_inputs); lets a caller precompute the task part."""

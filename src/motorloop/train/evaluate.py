@@ -8,6 +8,8 @@ correlation of the hand path and velocity with the reference over each trial.
 data (bin centres -495 ... +495 ms, 10 ms apart, by default) and returns them as ``rates``
 (condition, time, unit), the schema of preprocessed recordings, so the CCA/DSA/jPCA code compares
 model and monkey unchanged.
+
+Both run on the controller's device and return numpy arrays (CPU).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ def _rollout(controller: Controller, conditions: Conditions, timing: Timing, see
             outs.append(controller.rollout(batch.joint0[sl], batch.task_input[sl], noise=False,
                                            record_hidden=record_hidden))
     cat = lambda name: (None if getattr(outs[0], name) is None
-                        else torch.cat([getattr(o, name) for o in outs]).numpy())
+                        else torch.cat([getattr(o, name) for o in outs]).cpu().numpy())
     return batch, {n: cat(n) for n in ("pos", "vel", "force", "excitation", "hidden")}
 
 

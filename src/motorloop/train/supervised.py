@@ -33,6 +33,7 @@ import numpy as np
 import torch
 import xarray as xr
 
+from motorloop.device import to_cpu
 from motorloop.models.controller import Controller, Rollout
 from motorloop.tasks.reaching import ReachBatch
 
@@ -74,9 +75,9 @@ class LossOptions:
             raise ValueError(f"muscle must be l2 or l1_newton, got {self.muscle!r}")
 
 
-def batch_tensors(batch: ReachBatch) -> dict[str, torch.Tensor]:
-    """The references and windows of a batch as float tensors."""
-    f = lambda x: torch.as_tensor(np.asarray(x), dtype=torch.float32)
+def batch_tensors(batch: ReachBatch, device=None) -> dict[str, torch.Tensor]:
+    """The references and windows of a batch as float tensors on ``device`` (default: CPU)."""
+    f = lambda x: torch.as_tensor(np.asarray(x), dtype=torch.float32, device=device)
     return {"start": f(batch.start), "goal": f(batch.goal), "traj": f(batch.traj),
             "vel": f(batch.vel), "valid": f(batch.valid), "hold": f(batch.hold),
             "move": f(batch.move), "post": f(batch.post),
@@ -187,11 +188,13 @@ def batch_streams(seed: int, batch: int) -> tuple[np.random.Generator, torch.Gen
 def save_checkpoint(path, controller: Controller, optimizer, batch: int, curves: dict,
                     options: TrainOptions, meta: dict | None = None) -> None:
     """Write a checkpoint atomically (temporary file + rename); ``meta`` is kept as given
-    (e.g. the model and task settings, so a later run can check it continues the same model)."""
+    (e.g. the model and task settings, so a later run can check it continues the same model).
+
+    Every tensor is saved on the CPU, so a checkpoint written on a GPU loads anywhere."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    state = {"format": CHECKPOINT_FORMAT, "model": controller.model_state_dict(),
-             "optimizer": optimizer.state_dict(), "batch": int(batch),
+    state = {"format": CHECKPOINT_FORMAT, "model": to_cpu(controller.model_state_dict()),
+             "optimizer": to_cpu(optimizer.state_dict()), "batch": int(batch),
              "seed": int(options.seed),
              "curves": {k: [float(x) for x in v] for k, v in curves.items()},
              "meta": dict(meta or {})}
@@ -201,7 +204,8 @@ def save_checkpoint(path, controller: Controller, optimizer, batch: int, curves:
 
 
 def load_checkpoint(path, controller: Controller | None = None) -> dict:
-    """Read a checkpoint (``weights_only=True``) and, given a controller, check its shapes.
+    """Read a checkpoint (``weights_only=True``, every tensor mapped to the CPU) and, given a
+    controller, check its shapes.
 
     Raises
     ------
@@ -246,6 +250,9 @@ def train(controller: Controller, sample_batch: Callable[[np.random.Generator], 
           meta: dict | None = None) -> xr.Dataset:
     """Train ``controller`` for ``options.n_batches`` batches (resuming from ``checkpoint``).
 
+    Training runs on the controller's device (move it first: ``controller.to(device)``); the
+    batches and the noise are drawn on the CPU, so every device trains on the same numbers.
+
     Parameters
     ----------
     controller : Controller
@@ -278,7 +285,7 @@ def train(controller: Controller, sample_batch: Callable[[np.random.Generator], 
             raise ValueError(f"{checkpoint}: written with seed {state['seed']}, this run has "
                              f"seed {options.seed}")
         controller.load_model_state_dict(state["model"], source=str(checkpoint))
-        optimizer.load_state_dict(state["optimizer"])
+        optimizer.load_state_dict(state["optimizer"])  # moves the moments to the params' device
         # the Adam moments carry on; the step size is this run's (a continuation may lower it)
         for group in optimizer.param_groups:
             group["lr"] = options.lr
@@ -293,7 +300,8 @@ def train(controller: Controller, sample_batch: Callable[[np.random.Generator], 
         batch = sample_batch(rng)
         out = controller.rollout(batch.joint0, batch.task_input, noise=True, generator=gen,
                                  record_hidden=False)
-        total, terms = composite_loss(out, batch_tensors(batch), weights, loss_options)
+        total, terms = composite_loss(out, batch_tensors(batch, controller.device), weights,
+                                      loss_options)
         optimizer.zero_grad(set_to_none=True)
         total.backward()
         grad_norm = torch.nn.utils.clip_grad_norm_(params, options.grad_clip)
