@@ -5,7 +5,7 @@
 
 profile: default    # named in the report's captions; each overlay in profiles/ sets its own
 seed: 20260101      # seeds every built-in data generator (each item gets its own stream)
-device: cpu         # torch device of the training rules (cpu or cuda)
+device: cpu         # torch device of the P1 rules that run a model: cpu, cuda or cuda:N
 
 data:
   # Real recordings replace built-in sessions by name, e.g.

@@ -39,7 +39,8 @@ def _train_params(p1, name, n_batches):
     training["tasks"][spec.task] = {"n_batches": n_batches, "batch_size": 4}
     training["checkpoint_every"] = 1
     return {"spec": vars(spec).copy(), "model": p1["model"], "training": training,
-            "tasks": task_settings(spec, p1["tasks"]), "pretrained_batches": 0, "code": "test"}
+            "tasks": task_settings(spec, p1["tasks"]), "pretrained_batches": 0, "device": "cpu",
+            "code": "test"}
 
 
 def _train(tmp_path, params, tag, **inputs):

@@ -3,7 +3,7 @@
 # and the input functions of these rules live in common.smk.
 P1_CODE = ("steps/p1.py", "train/p1_variants.py", "train/supervised.py", "models/ei_rnn.py",
            "models/task_net.py", "models/controller.py", "envs/arm.py", "tasks/reaching.py",
-           "tasks/minjerk.py")
+           "tasks/minjerk.py", "device.py")
 
 
 wildcard_constraints:
@@ -32,6 +32,9 @@ rule train_model:
                                        P1["training"]["tasks"][P1_MODELS[wc.model].task]}},
         tasks=lambda wc: task_settings(P1_MODELS[wc.model], P1["tasks"]),
         pretrained_batches=P1["pretrained_batches"],
+        # the torch device of the rules that run a model (checked by the step, on the machine
+        # that runs it: a cluster's submit node needs no GPU)
+        device=config["device"],
         code=code_version(*P1_CODE),
     resources:
         mem_mb=2000,
@@ -56,6 +59,7 @@ rule evaluate_behaviour:
         tasks=lambda wc: evaluation_settings(P1_MODELS[wc.model], P1["tasks"]),
         evaluation=P1["evaluation"],
         seed=P1["seed"],
+        device=config["device"],
         code=code_version(*P1_CODE, "train/evaluate.py"),
     conda:
         ENV
@@ -80,6 +84,7 @@ rule simulate_activity:
         tasks=lambda wc: evaluation_settings(P1_MODELS[wc.model], P1["tasks"]),
         evaluation=P1["evaluation"],
         seed=P1["seed"],
+        device=config["device"],
         code=code_version(*P1_CODE, "train/evaluate.py"),
     conda:
         ENV

@@ -118,7 +118,10 @@ properties:
       name of the settings a run used (default, tiny, paper, or your overlay's), shown in the
       captions of snakemake --report; no rule reads it
   seed: {type: integer, minimum: 0, description: seeds every built-in data generator}
-  device: {type: string, enum: [cpu, cuda], default: cpu, description: torch device of training rules}
+  device: {type: string, pattern: "^(cpu|cuda(:[0-9]+)?)$", default: cpu,
+           description: "torch device of the P1 rules that run a model (train_model, evaluate_behaviour,
+             simulate_activity): cpu, cuda or cuda:N; results do not depend on it (random draws on
+             the CPU, checkpoints saved on the CPU)"}
   data:
     type: object
     additionalProperties: false

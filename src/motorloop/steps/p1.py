@@ -1,7 +1,9 @@
 """Steps of the P1 stage: train every model, evaluate it, compare it with the monkeys, tabulate.
 
 Which models exist, and what each starts from, is :mod:`motorloop.train.p1_variants`; the rules
-pass one model's :class:`~motorloop.train.p1_variants.ModelSpec` as ``params["spec"]``.
+pass one model's :class:`~motorloop.train.p1_variants.ModelSpec` as ``params["spec"]``. The
+steps that run a model (train, evaluate, simulate) run it on ``params["device"]`` (config
+``device``, checked by :func:`motorloop.device.resolve_device` before anything is written).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import pandas as pd
 import torch
 import xarray as xr
 
+from motorloop.device import resolve_device
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import across_subject_means, attrs_for, seed_for
@@ -149,8 +152,8 @@ def _load_parent(controller, path, spec: ModelSpec):
     log.info("%s starts from %s (%s)", spec.name, path, " and ".join(parts))
 
 
-def _check_pretrained(path, controller, meta: dict) -> None:
-    """A committed checkpoint must be a model of the same shape, settings and seed."""
+def _check_pretrained(path, controller, meta: dict) -> dict:
+    """A committed checkpoint, which must be a model of the same shape, settings and seed."""
     from motorloop.train.supervised import load_checkpoint
 
     try:
@@ -163,10 +166,11 @@ def _check_pretrained(path, controller, meta: dict) -> None:
             raise InputError(path, f"meta.{key}", f"the checkpoint was trained with "
                              f"{theirs.get(key)!r}, this run has {meta[key]!r}; retrain it "
                              "(remove it from p1.pretrained) or use matching settings")
+    return state
 
 
-def load_model(path, spec: ModelSpec, model: dict):
-    """A trained controller from a model file of :func:`train_model`."""
+def load_model(path, spec: ModelSpec, model: dict, device="cpu"):
+    """A trained controller from a model file of :func:`train_model`, on ``device``."""
     from motorloop.train.supervised import load_checkpoint
 
     controller = _controller(spec, model)
@@ -175,11 +179,24 @@ def load_model(path, spec: ModelSpec, model: dict):
     except ValueError as exc:
         raise InputError(path, "model", str(exc)) from exc
     controller.load_model_state_dict(state["model"], source=str(path))
-    return controller.eval()
+    return controller.to(device).eval()
 
 
 # ---------------------------------------------------------------------------------------------
 # steps
+
+
+def _resume_path(model_file, spec: ModelSpec, params) -> Path:
+    """The running checkpoint of :func:`train_model`, named by a hash of the rule's parameters.
+
+    The device is left out of the hash: checkpoints hold CPU tensors and every batch is drawn
+    on the CPU, so a job killed on a GPU resumes on any device.
+    """
+    from motorloop.io.artifacts import sha256_of_params
+
+    settings = {k: v for k, v in params.items() if k != "device"}
+    return Path(model_file).parent / "resume" / (
+        f"{spec.name}-{sha256_of_params(settings)[:12]}.pt")
 
 
 def train_model(inputs, outputs, params):
@@ -189,25 +206,23 @@ def train_model(inputs, outputs, params):
     parameters: a killed job resumes from it when rerun with the same settings (Snakemake
     removes the incomplete output, not this file), and a changed setting starts afresh.
     """
-    from motorloop.io.artifacts import sha256_of_params
     from motorloop.train.supervised import LossOptions, LossWeights, TrainOptions, train
 
+    device = resolve_device(params["device"])
     spec, model, training = _spec(params), params["model"], params["training"]
     block = training["tasks"][spec.task]
-    controller = _controller(spec, model)
+    controller = _controller(spec, model).to(device)
     meta = {"model": model, "task": params["tasks"], "seed": spec.seed,
             "name": spec.name}
-    resume = Path(outputs.model).parent / "resume" / (
-        f"{spec.name}-{sha256_of_params(params)[:12]}.pt")
+    resume = _resume_path(outputs.model, spec, params)
     resume.parent.mkdir(parents=True, exist_ok=True)
+    log.info("%s: training on %s", spec.name, device)
     n_batches = block["n_batches"]
     if inputs.get("pretrained"):
-        from motorloop.train.supervised import load_checkpoint
-
-        _check_pretrained(inputs.pretrained, controller, meta)
+        committed = _check_pretrained(inputs.pretrained, controller, meta)
         if not resume.is_file():
             shutil.copyfile(inputs.pretrained, resume)
-        n_batches = load_checkpoint(inputs.pretrained)["batch"] + params["pretrained_batches"]
+        n_batches = committed["batch"] + params["pretrained_batches"]
         log.info("%s: committed checkpoint %s, %d more batches", spec.name, inputs.pretrained,
                  params["pretrained_batches"])
     elif inputs.get("parent") and not resume.is_file():
@@ -281,8 +296,9 @@ def evaluate_behaviour(inputs, outputs, params):
     from motorloop.train.evaluate import behaviour
     from motorloop.train.p1_variants import behaviour_test_sets
 
+    device = resolve_device(params["device"])
     spec, model = _spec(params), params["model"]
-    controller = load_model(inputs.model, spec, model)
+    controller = load_model(inputs.model, spec, model, device)
     parts = []
     for name in behaviour_test_sets(spec):
         conditions, timing = _test_conditions(name, params["tasks"], params["evaluation"],
@@ -308,8 +324,9 @@ def simulate_activity(inputs, outputs, params):
     """
     from motorloop.train.evaluate import activity, check_activity
 
+    device = resolve_device(params["device"])
     spec, model, evaluation = _spec(params), params["model"], params["evaluation"]
-    controller = load_model(inputs.model, spec, model)
+    controller = load_model(inputs.model, spec, model, device)
     task = spec.comparison_task
     seed = seed_for(params["seed"], task)
     conditions, timing = _test_conditions(task, params["tasks"], evaluation, model["dt_s"], seed,
