@@ -23,6 +23,17 @@ def _rules() -> set[str]:
     return names
 
 
+def _device_rules() -> set[str]:
+    """The rules that run a model on the config's ``device`` (a ``device`` param)."""
+    names = set()
+    for path in [ROOT / "Snakefile", *sorted((ROOT / "workflow" / "rules").glob("*.smk"))]:
+        for block in re.split(r"^(?=rule \w+:)", path.read_text(), flags=re.MULTILINE):
+            rule = re.match(r"rule (\w+):", block)
+            if rule and re.search(r"^\s+device=config\[\"device\"\]", block, re.MULTILINE):
+                names.add(rule.group(1))
+    return names
+
+
 def _render(monkeypatch, **env) -> dict:
     for name in ("PARTITION", "ACCOUNT", "GPUS", "GPU_PARTITION"):
         monkeypatch.delenv(f"MOTORLOOP_SLURM_{name}", raising=False)
@@ -44,7 +55,7 @@ def test_site_settings_come_from_the_environment(monkeypatch):
     plain = _render(monkeypatch)
     assert "slurm_partition" not in plain["default-resources"]
     assert "slurm_account" not in plain["default-resources"]
-    assert "gpu" not in plain["set-resources"]["train_model"]
+    assert all("gpu" not in plain["set-resources"][rule] for rule in _device_rules())
 
     # Snakemake evaluates a resource value as a Python expression, so names must be quoted
     # strings: an unquoted partition called "all" would become Python's all()
@@ -53,13 +64,31 @@ def test_site_settings_come_from_the_environment(monkeypatch):
     assert ast.literal_eval(site["default-resources"]["slurm_account"]) == "lab"
     training = site["set-resources"]["train_model"]
     assert training["gpu"] == 1 and ast.literal_eval(training["slurm_partition"]) == "gpu"
-    # only the training jobs ask for GPUs
-    assert all("gpu" not in res for rule, res in site["set-resources"].items()
-               if rule != "train_model")
+    # the rules that run a model on `device` ask for GPUs, and only they: a job with
+    # device cuda on a node without one stops with a config error
+    device_rules = _device_rules()
+    assert {"train_model", "evaluate_behaviour", "simulate_activity"} <= device_rules
+    asking = {rule for rule, res in site["set-resources"].items() if "gpu" in res}
+    assert asking == device_rules
+    assert all(ast.literal_eval(site["set-resources"][rule]["slurm_partition"]) == "gpu"
+               for rule in device_rules)
 
 
-@pytest.mark.parametrize("rule", ["compare_model_monkey", "train_prior_policies"])
+@pytest.mark.parametrize("rule", ["compare_model_monkey", "train_prior_policies", "train_model"])
 def test_resources_are_positive_whole_numbers(monkeypatch, rule):
     res = _render(monkeypatch)["set-resources"][rule]
     assert isinstance(res["mem_mb"], int) and res["mem_mb"] > 0
     assert isinstance(res["runtime"], int) and res["runtime"] > 0
+
+
+def test_snakemake_reads_the_profile_with_and_without_gpus(monkeypatch):
+    # without GPUs the evaluation rules' entries are empty mappings, which Snakemake must take
+    from snakemake.profiles import ProfileConfigFileParser
+
+    for env in ({}, {"GPUS": "1"}):
+        _render(monkeypatch, **env)  # sets the environment the profile reads
+        with open(PROFILE) as handle:
+            parsed = ProfileConfigFileParser().parse(handle)
+        gpu = [item for item in parsed["set-resources"] if item.endswith(":gpu=1")]
+        assert sorted(item.split(":")[0] for item in gpu) == (
+            sorted(_device_rules()) if env else [])

@@ -11,11 +11,12 @@
 #   MOTORLOOP_SLURM_ACCOUNT        account charged; unset: none is passed (the plugin's own guess
 #                                  runs `sacct ... | tail -1` without a shell, which fails, so it
 #                                  submits without an account; set this where the site requires one)
-#   MOTORLOOP_SLURM_GPUS           GPUs per P1 training job (rule train_model); default 0, so
-#                                  the tiny and default scales queue on CPU nodes. Set it to 1
-#                                  with profiles/paper.yaml (`device: cuda`, the torch device of
-#                                  the training rules)
-#   MOTORLOOP_SLURM_GPU_PARTITION  partition of those training jobs when they ask for GPUs;
+#   MOTORLOOP_SLURM_GPUS           GPUs per job of the P1 rules that run a model on the config's
+#                                  `device` (train_model, evaluate_behaviour, simulate_activity);
+#                                  default 0, so the tiny and default scales queue on CPU nodes.
+#                                  Set it to 1 with profiles/paper.yaml (`device: cuda`): a job
+#                                  with device cuda on a node without a GPU stops with an error
+#   MOTORLOOP_SLURM_GPU_PARTITION  partition of those jobs when they ask for GPUs;
 #                                  default: MOTORLOOP_SLURM_PARTITION
 #
 # How GPUs are requested (plugin 2.8): the resource `gpu: N` becomes `sbatch --gpus=N`;
@@ -46,6 +47,8 @@ __definitions__:
   - gpu_partition = os.environ.get("MOTORLOOP_SLURM_GPU_PARTITION", partition)
   # P1 training: one rule trains every model (pretraining, fine-tuning, scratch baselines).
   - p1_training = ["train_model"]
+  # The P1 rules that run a model on the config's `device` (the rules with a `device` param).
+  - p1_device = ["train_model", "evaluate_behaviour", "simulate_activity"]
 
 executor: slurm
 # Jobs in the queue at once; the cluster's scheduler decides how many run.
@@ -100,11 +103,13 @@ set-resources:
   compare_model_monkey:
     mem_mb: 8000
     runtime: 360
-  # P1 training: GPUs only when MOTORLOOP_SLURM_GPUS > 0 (see the top of this file).
-  ?for rule in p1_training:
+  # P1 training; the rules that run a model get GPUs only when MOTORLOOP_SLURM_GPUS > 0 (see
+  # the top of this file), evaluation and simulation the default memory and wall time.
+  ?for rule in p1_device:
     ?rule:
-      mem_mb: 16000
-      runtime: 1440
+      ?if rule in p1_training:
+        mem_mb: 16000
+        runtime: 1440
       ?if gpus:
         gpu: ?gpus
         ?if gpu_partition:
