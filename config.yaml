@@ -475,3 +475,24 @@ musim:
     baselines:
       emg: [emg]
       kinematics: [hand_pos, hand_vel]
+  # Movement onset on the time axis of the recordings and of the simulations (which share it):
+  # preprocess.cycling aligns every trial on move_onset_time, so onset is t = 0.
+  onset_ms: 0.0
+  jpca:
+    # P2 §3.15, the paper's values and the authors' jPCA script: the top 4 PCs (the paper asks
+    # them to hold >= 90 % of the variance: reported per fit, not enforced), fitted from onset to
+    # 150 ms and to 620 ms after it, each unit divided by its range + 1, no cross-condition mean.
+    # Each window is fitted on every speed alone and on all speeds pooled (jpca_musim).
+    n_pcs: 4
+    windows_ms: [150, 620]
+    subtract_cross_condition_mean: false
+    soft_norm_offset: 1.0     # in the units of the rates (RNN: tanh; recordings: Hz)
+    min_pc_variance: 0.9      # flag in the table (meets_pc_variance), not a failure
+    angle_bins: 24            # histogram of the state-derivative angles over (-pi, pi] (Fig. 2l)
+  ellipses:
+    # Fig. 2m, stacked elliptical trajectories (Saxena et al. 2022): each speed's complete
+    # cycles after onset averaged per phase bin; speed axis = regression of the loop centres on
+    # speed, plane = top 2 PCs of the loops around their centres (motorloop.analysis.ellipses).
+    # Neither paper gives these numbers: 20 bins keep >= 1 sample per bin at 2.6 Hz and 10 ms.
+    phase_bins: 20
+    soft_norm_offset: 1.0     # the jPCA's normalisation, so both analyses see the same rates

@@ -59,3 +59,5 @@ musim:
   env: {reward: exponential, w_d: 5.0, terminate_distance: null}
   sac: {n_rounds: 5000, batch_episodes: 8, tau: 0.005, lr: 3.0e-4, init_temperature: 1.0,
         critic: rnn, critic_hidden: 256}
+  # §3.15 (the defaults already): jPCA on the top 4 PCs, from onset to 150 and to 620 ms after it
+  jpca: {n_pcs: 4, windows_ms: [150, 620], min_pc_variance: 0.9}

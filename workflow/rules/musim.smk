@@ -7,13 +7,23 @@ MUSIM_CODE = ("steps/musim.py", "tasks/cycling.py", "envs/musim.py", "envs/musim
 MUSIM_TARGETS = [
     "results/p2_musim/models/musim_curves.nc",
     "results/p2_musim/activity/musim.nc",
-    *expand("results/p2_musim/tables/{table}.{ext}", table=("kinematics", "neural_fit"),
-            ext=("csv", "nc")),
+    *expand("results/p2_musim/tables/{table}.{ext}",
+            table=("kinematics", "neural_fit", "jpca_musim"), ext=("csv", "nc")),
+    "results/p2_musim/dynamics/ellipses_musim.nc",
+    "results/p2_musim/figures/fig2.png",
 ]
 # compare_musim reads the simulation and the recordings only: the analyses, not the training code
 MUSIM_ANALYSIS_CODE = ("steps/musim.py", "tasks/cycling.py", "analysis/_validation.py",
                        "analysis/pca.py", "analysis/cca.py", "analysis/lra.py",
                        "analysis/procrustes.py")
+# jpca_musim and ellipses_musim read any controller's simulation and the recordings
+MUSIM_DYNAMICS_CODE = ("steps/musim_dynamics.py", "steps/musim.py", "tasks/cycling.py",
+                       "tasks/cycling_dynamics.py", "analysis/_validation.py", "analysis/pca.py",
+                       "analysis/jpca.py", "analysis/ellipses.py", "preprocess/spikes.py")
+
+
+wildcard_constraints:
+    controller="[A-Za-z0-9]+",
 
 
 rule train_musim:
@@ -106,6 +116,80 @@ rule compare_musim:
     params:
         analysis=MUSIM["analysis"],
         code=code_version(*MUSIM_ANALYSIS_CODE),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
+# Population dynamics of any simulated controller (activity/{controller}.nc in the schema of
+# simulate_musim) next to the recorded neurons: jPCA and the stacked ellipses of P2 Fig. 2k-m.
+rule jpca_musim:
+    input:
+        activity="results/p2_musim/activity/{controller}.nc",
+        recordings=musim_recordings(),
+    output:
+        csv=report("results/p2_musim/tables/jpca_{controller}.csv",
+                   caption="../report/p2_jpca.rst", category=P2_CATEGORY, subcategory="Tables",
+                   labels={"table": "jpca", "controller": "{controller}"}),
+        nc="results/p2_musim/tables/jpca_{controller}.nc",
+        plot="results/p2_musim/dynamics/jpca_{controller}.nc",
+    log:
+        "results/logs/jpca_musim/{controller}.log",
+    benchmark:
+        "results/benchmarks/jpca_musim/{controller}.tsv",
+    params:
+        controller="{controller}",
+        onset_ms=MUSIM["onset_ms"],
+        jpca=MUSIM["jpca"],
+        code=code_version(*MUSIM_DYNAMICS_CODE),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
+rule ellipses_musim:
+    input:
+        activity="results/p2_musim/activity/{controller}.nc",
+        recordings=musim_recordings(),
+    output:
+        "results/p2_musim/dynamics/ellipses_{controller}.nc",
+    log:
+        "results/logs/ellipses_musim/{controller}.log",
+    benchmark:
+        "results/benchmarks/ellipses_musim/{controller}.tsv",
+    params:
+        controller="{controller}",
+        onset_ms=MUSIM["onset_ms"],
+        ellipses=MUSIM["ellipses"],
+        code=code_version(*MUSIM_DYNAMICS_CODE),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
+rule plot_p2_fig2:
+    input:
+        activity="results/p2_musim/activity/musim.nc",
+        recordings=musim_recordings(),
+        kinematics="results/p2_musim/tables/kinematics.nc",
+        neural_fit="results/p2_musim/tables/neural_fit.nc",
+        jpca="results/p2_musim/tables/jpca_musim.nc",
+        jpca_plot="results/p2_musim/dynamics/jpca_musim.nc",
+        ellipses="results/p2_musim/dynamics/ellipses_musim.nc",
+    output:
+        png=report("results/p2_musim/figures/fig2.png", caption="../report/p2_fig2.rst",
+                   category=P2_CATEGORY, subcategory="Figures", labels={"figure": "fig2"}),
+        data="results/p2_musim/figures/fig2.nc",
+    log:
+        "results/logs/plot_p2_fig2/fig2.log",
+    benchmark:
+        "results/benchmarks/plot_p2_fig2/fig2.tsv",
+    params:
+        code=code_version("steps/musim_dynamics.py", "steps/musim.py", "figures/p2.py",
+                          "figures/style.py", "tasks/cycling.py"),
     conda:
         ENV
     script:

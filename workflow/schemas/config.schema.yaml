@@ -680,7 +680,7 @@ properties:
     type: object
     additionalProperties: false
     description: P2 µSim (§2.1, §3.2-3.13), a SAC-trained controller tracking the recorded cycling kinematics
-    required: [session, env, task, sac, analysis]
+    required: [session, env, task, sac, analysis, onset_ms, jpca, ellipses]
     properties:
       session: {type: string, minLength: 1, description: the cycling session whose preprocessed hand_pos the hand tracks}
       env:
@@ -778,3 +778,30 @@ properties:
               type: array
               items: {type: string, minLength: 1}
               minItems: 1
+      onset_ms: {type: number, default: 0.0, description: "movement onset on the time axis of the cycling recordings and simulations (ms; 0 = the alignment event of preprocess.cycling)"}
+      jpca:
+        type: object
+        additionalProperties: false
+        description: "jpca_musim: rotational dynamics of a controller's RNN and of the recorded neurons (P2 §3.15, Fig. 2k-l)"
+        required: [n_pcs, windows_ms, subtract_cross_condition_mean, soft_norm_offset, min_pc_variance, angle_bins]
+        properties:
+          n_pcs: {type: integer, minimum: 2, multipleOf: 2, default: 4, description: "PCs the dynamics are fitted in (paper 4)"}
+          windows_ms:
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 1
+            uniqueItems: true
+            default: [150, 620]
+            description: "each window runs from onset to onset + this (ms; paper 150 and 620)"
+          subtract_cross_condition_mean: {type: boolean, default: false, description: "subtract the mean over speeds before the pooled fits (authors' script: false)"}
+          soft_norm_offset: {type: [number, "null"], exclusiveMinimum: 0, default: 1.0, description: "divide each unit by its range + this before jPCA (authors' script 1); null: no normalisation"}
+          min_pc_variance: {type: number, minimum: 0, maximum: 1, default: 0.9, description: "variance share the top PCs should hold (paper >= 0.9): flagged in the table, not enforced"}
+          angle_bins: {type: integer, minimum: 2, default: 24, description: "bins of the state-derivative angle histograms over (-pi, pi]"}
+      ellipses:
+        type: object
+        additionalProperties: false
+        description: "ellipses_musim: stacked elliptical trajectories across speeds (P2 Fig. 2m, Saxena et al. 2022)"
+        required: [phase_bins, soft_norm_offset]
+        properties:
+          phase_bins: {type: integer, minimum: 3, default: 20, description: "phase bins per cycle of the cycle averages (each needs a sample at every speed)"}
+          soft_norm_offset: {type: [number, "null"], exclusiveMinimum: 0, default: 1.0, description: "divide each unit by its range + this first; null: raw rates"}

@@ -12,7 +12,7 @@ import xarray as xr
 from matplotlib import colormaps
 
 from motorloop.analysis.pca import pca_project
-from motorloop.figures.style import new_figure
+from motorloop.figures.style import grouped_bars, new_figure
 
 N_EXAMPLE_REACHES = 24
 N_EXAMPLE_UNITS = 4
@@ -114,26 +114,15 @@ def _draw_cc_curves(ax, data):
     ax.legend(fontsize=6, frameon=False)
 
 
-def _grouped_bars(ax, values, groups, members, ylabel):
-    width = 0.8 / len(members)
-    for i, member in enumerate(members):
-        ax.bar(np.arange(len(groups)) + i * width, values[:, i] if values.ndim > 1 else values,
-               width, label=str(member))
-    ax.set_xticks(np.arange(len(groups)) + 0.4 - width / 2, [str(g) for g in groups],
-                  rotation=20)
-    ax.set_ylabel(ylabel)
-    ax.legend(fontsize=6, frameon=False)
-
-
 def plot_fig3(data: xr.Dataset):
     """Fig. 3: reaches, tracking and endpoint error per density and test set, PCA."""
     fig, axes = new_figure(1, 5)
     _draw_paths(axes[0, 0], data, prefix="example_")
     axes[0, 0].set_title(f"{data.model.values[0]}: grid reaches")
     sets = data.test_set.values
-    _grouped_bars(axes[0, 1], data["endpoint_error_cm"].values.T, sets, data.model.values,
+    grouped_bars(axes[0, 1], data["endpoint_error_cm"].values.T, sets, data.model.values,
                   "median endpoint error (cm)")
-    _grouped_bars(axes[0, 2], data["trajectory_cc"].values.T, sets, data.model.values,
+    grouped_bars(axes[0, 2], data["trajectory_cc"].values.T, sets, data.model.values,
                   "median path correlation")
     axes[0, 2].set_ylim(min(0.0, float(np.nanmin(data["trajectory_cc"]))), 1.0)
     for epoch in data.epoch.values:

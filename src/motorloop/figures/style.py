@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen first)
@@ -33,6 +34,18 @@ def new_figure(n_rows: int, n_cols: int, panel_size=(2.4, 2.2)):
                                  figsize=(panel_size[0] * n_cols, panel_size[1] * n_rows),
                                  layout="constrained")
     return fig, axes
+
+
+def grouped_bars(ax, values, groups, members, ylabel):
+    """Bars of ``values`` (group, member) side by side per group, one colour per member."""
+    width = 0.8 / len(members)
+    for i, member in enumerate(members):
+        ax.bar(np.arange(len(groups)) + i * width, values[:, i] if values.ndim > 1 else values,
+               width, label=str(member))
+    ax.set_xticks(np.arange(len(groups)) + 0.4 - width / 2, [str(g) for g in groups],
+                  rotation=20)
+    ax.set_ylabel(ylabel)
+    ax.legend(fontsize=6, frameon=False)
 
 
 def save_figure(fig, path: str | os.PathLike) -> Path:
