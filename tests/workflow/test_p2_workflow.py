@@ -1,0 +1,48 @@
+"""The P2 dynamics and Figure 2 on the tiny profile: the jPCA table, the ellipses and the figure
+of the default controller, and a second controller's analyses by the same rules."""
+
+import shutil
+
+import pandas as pd
+import pytest
+from tests.workflow.conftest import snakemake
+from tests.workflow.test_tiny_workflow import _planned_jobs
+
+from motorloop.io.artifacts import read_artifact
+
+pytestmark = pytest.mark.workflow
+
+P2 = "results/p2_musim"
+
+
+def test_jpca_ellipses_and_figure_2_of_the_musim_controller(tiny_run, config):
+    settings = config["musim"]["jpca"]
+    table = pd.read_csv(tiny_run / P2 / "tables/jpca_musim.csv")
+    speeds = config["synth"]["layouts"]["cycling"]["speeds_hz"]
+    assert list(pd.unique(table.source)) == ["musim", "recorded"]
+    assert sorted(set(table.window_ms)) == sorted(settings["windows_ms"])
+    per_source_window = table.groupby(["source", "window_ms"]).fit.value_counts().unstack()
+    assert (per_source_window["pooled"] == 1).all()
+    assert (per_source_window["speed"] == len(speeds)).all()
+    assert table.pc_variance.between(0, 1).all() and table.r2_best.le(1).all()
+    read_artifact(tiny_run / P2 / "tables/jpca_musim.nc", dims={"r2_skew": ("row",)})
+    read_artifact(tiny_run / P2 / "dynamics/jpca_musim.nc",
+                  dims={"angle_density": ("source", "window_ms", "angle_bin")})
+    ellipses = read_artifact(tiny_run / P2 / "dynamics/ellipses_musim.nc",
+                             dims={"projection": ("source", "condition", "phase", "ellipse_axis")})
+    assert ellipses["speed_hz"].values.tolist() == speeds
+    assert (tiny_run / P2 / "figures/fig2.png").stat().st_size > 0
+    read_artifact(tiny_run / P2 / "figures/fig2.nc", dims={"lra_r2": ("lra_split", "lra_model")})
+    for rule in ("jpca_musim", "ellipses_musim", "plot_p2_fig2"):
+        assert list((tiny_run / "results/logs" / rule).glob("*.log")), rule
+
+
+def test_another_controllers_activity_is_analysed_by_the_same_rules(repo_copy, tiny_run):
+    activity = tiny_run / P2 / "activity"
+    shutil.copy2(activity / "musim.nc", activity / "nusim.nc")
+    try:
+        targets = [f"{P2}/tables/jpca_nusim.csv", f"{P2}/dynamics/ellipses_nusim.nc"]
+        result = snakemake(repo_copy, tiny_run, "-n", *targets)
+    finally:
+        (activity / "nusim.nc").unlink()
+    assert _planned_jobs(result) == {"jpca_musim": 1, "ellipses_musim": 1}
