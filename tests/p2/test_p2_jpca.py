@@ -41,7 +41,8 @@ def decay(n_conditions: int = 4, n_time: int = 80) -> xr.DataArray:
 
 
 def _fit(sources, **options):
-    settings = dict(onset=0.0, windows=WINDOWS, n_pcs=4, soft_norm_offset=None, angle_bins=24)
+    settings = {"onset": 0.0, "windows": WINDOWS, "n_pcs": 4, "soft_norm_offset": None,
+                "angle_bins": 24}
     return cycling_jpca(sources, SPEEDS, SPLITS, **{**settings, **options})
 
 

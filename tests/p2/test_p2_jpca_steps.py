@@ -6,12 +6,12 @@ import pandas as pd
 import pytest
 import xarray as xr
 from snakemake.iocontainers import Namedlist
+from tests.p2.test_p2_jpca_ellipses import SPEEDS, circles
 
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
 from motorloop.steps.musim_dynamics import ellipses_musim, jpca_musim, plot_p2_fig2
-from tests.p2.test_p2_jpca_ellipses import SPEEDS, circles
 
 SPLITS = ["train", "interpolated", "train", "extrapolated"]
 JPCA = {"n_pcs": 4, "windows_ms": [150, 620], "subtract_cross_condition_mean": False,

@@ -108,7 +108,7 @@ def cycling_jpca(sources: Mapping[str, xr.DataArray], speeds_hz: Sequence[float]
         rates = soft_normalised(rates, soft_norm_offset)
         per_window_projection, per_window_density = [], []
         for window in windows:
-            options = dict(n_pcs=n_pcs, epoch_start=onset, epoch_stop=onset + window)
+            options = {"n_pcs": n_pcs, "epoch_start": onset, "epoch_stop": onset + window}
             pooled = jpca(rates, subtract_cross_condition_mean=subtract_cross_condition_mean,
                           **options)
             rows.append(_row(name, window, "pooled", None, np.nan, "", pooled))
