@@ -30,7 +30,9 @@ Critics (§3.10): two independent Q networks (twin Q, the minimum is used) of on
 
 from __future__ import annotations
 
+import copy
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import torch
@@ -44,6 +46,7 @@ __all__ = [
     "PolicyOutput",
     "RecurrentQ",
     "TwinCritic",
+    "ablated_policy",
     "squashed_log_prob",
 ]
 
@@ -177,6 +180,39 @@ class MuSimPolicy(nn.Module):
     def deterministic(self, out: PolicyOutput) -> torch.Tensor:
         """The squashed mean (the evaluation action)."""
         return self.squash(out.mean)
+
+
+def ablated_policy(policy: MuSimPolicy, zero_inputs: Sequence[int] = (),
+                   recurrent: bool = False) -> MuSimPolicy:
+    """A copy of ``policy`` with inputs or recurrent connections removed (P2 Fig. 4 ablations).
+
+    Parameters
+    ----------
+    policy : MuSimPolicy
+        Left unchanged.
+    zero_inputs : sequence of int
+        Observation slots the copy ignores: their columns of ``W_U`` are zero, which is exactly
+        the policy fed 0 in those slots (the first layer is affine, so a zero weight and a zero
+        input add the same exact 0 to every pre-activation).
+    recurrent : bool
+        Also zero ``W_H``: ``x_t = tanh(W_I u_t + b_I + b_H)`` depends on the current input only.
+        The biases stay: ``b_I + b_H`` is one constant drive that PyTorch happens to store in two
+        halves, not a connection between units.
+
+    Returns
+    -------
+    MuSimPolicy
+    """
+    index = [int(i) for i in zero_inputs]
+    bad = [i for i in index if not 0 <= i < policy.n_obs]
+    if bad:
+        raise ValueError(f"zero_inputs {bad} outside the {policy.n_obs} observation slots")
+    ablated = copy.deepcopy(policy)
+    with torch.no_grad():
+        ablated.fc.weight[:, index] = 0.0
+        if recurrent:
+            ablated.rnn.weight_hh_l0.zero_()
+    return ablated
 
 
 class RecurrentQ(nn.Module):
