@@ -475,3 +475,33 @@ musim:
     baselines:
       emg: [emg]
       kinematics: [hand_pos, hand_vel]
+  ablations:
+    # P2 §2.6, Fig. 4 (ablate_musim, plot_p2_fig4): a trained controller run with parts of it
+    # removed at test time, on every recorded speed. The paper ablates the ηµSim controller;
+    # musim (the neurally unconstrained one) until the ηµSim controller is trained.
+    controller: musim         # results/p2_musim/models/{controller}.pt
+    # ablation -> what it removes: observation channels (of musim.env.channels), fed 0 in their
+    # slots for the whole episode (the paper's "eliminating"; 0 is what the policy gets from a
+    # silent input), or `recurrent`: the RNN's W_hh set to 0 (its bias kept: it is a constant
+    # drive, not a connection). The intact controller always runs too, as `intact`. Feedback
+    # groups (§3.6 "visual and proprioceptive feedback"): proprioception = the muscles'
+    # activation, length and velocity and the joints' angle and velocity; vision = the hand's
+    # and the target's position and velocity and the hand - target difference.
+    removed:
+      recurrent: [recurrent]
+      task: [task]            # the speed scalar
+      proprioception: [muscle_activation, muscle_length, muscle_velocity, joint_angle,
+                       joint_velocity]
+      vision: [hand_position, hand_velocity, target_position, target_velocity,
+               hand_target_difference]
+      proprioception_vision: [muscle_activation, muscle_length, muscle_velocity, joint_angle,
+                              joint_velocity, hand_position, hand_velocity, target_position,
+                              target_velocity, hand_target_difference]
+    jpca:
+      # §3.15, the paper's values: the top 4 PCs of the RNN activity of all speeds, in windows
+      # from movement onset to 150 and to 620 ms after it
+      n_pcs: 4
+      windows_ms: [150, 620]
+      onset_ms: 0.0           # movement onset on the recordings' time axis (their align_event)
+      subtract_cross_condition_mean: false  # the paper does not say; as analysis.jpca
+    figure_speeds: [1, 6]     # Fig. 4 hand paths: 0.8 Hz (a training speed), 2.3 Hz (extrapolated)

@@ -59,3 +59,8 @@ musim:
   env: {reward: exponential, w_d: 5.0, terminate_distance: null}
   sac: {n_rounds: 5000, batch_episodes: 8, tau: 0.005, lr: 3.0e-4, init_temperature: 1.0,
         critic: rnn, critic_hidden: 256}
+  # Fig. 4: the paper's five ablations and jPCA windows (§2.6, §3.15); the paper ablates the
+  # ηµSim controller (controller: nusim once it is trained)
+  ablations:
+    controller: musim
+    jpca: {n_pcs: 4, windows_ms: [150, 620]}

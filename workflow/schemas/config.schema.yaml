@@ -680,7 +680,7 @@ properties:
     type: object
     additionalProperties: false
     description: P2 µSim (§2.1, §3.2-3.13), a SAC-trained controller tracking the recorded cycling kinematics
-    required: [session, env, task, sac, analysis]
+    required: [session, env, task, sac, analysis, ablations]
     properties:
       session: {type: string, minLength: 1, description: the cycling session whose preprocessed hand_pos the hand tracks}
       env:
@@ -778,3 +778,42 @@ properties:
               type: array
               items: {type: string, minLength: 1}
               minItems: 1
+      ablations:
+        type: object
+        additionalProperties: false
+        description: "ablate_musim, plot_p2_fig4: test-time ablations of a trained controller (P2 §2.6, Fig. 4)"
+        required: [controller, removed, jpca, figure_speeds]
+        properties:
+          controller: {type: string, pattern: "^[A-Za-z0-9_]+$", description: "the controller ablated: results/p2_musim/models/{controller}.pt (paper: the ηµSim controller)"}
+          removed:
+            type: object
+            minProperties: 1
+            description: "ablation name -> what it removes: observation channels of musim.env.channels (fed 0) and/or recurrent (the RNN's W_hh = 0); the intact controller always runs as intact"
+            propertyNames: {pattern: "^[A-Za-z0-9_]+$", not: {const: intact}}
+            additionalProperties:
+              type: array
+              items: {type: string, minLength: 1}
+              minItems: 1
+              uniqueItems: true
+          jpca:
+            type: object
+            additionalProperties: false
+            description: jPCA of each ablation's RNN activity over all speeds (P2 §3.15)
+            required: [n_pcs, windows_ms, onset_ms, subtract_cross_condition_mean]
+            properties:
+              n_pcs: {type: integer, minimum: 2, multipleOf: 2, description: "top PCs the rotations are fitted in (paper 4)"}
+              windows_ms:
+                type: array
+                items: {type: number, exclusiveMinimum: 0}
+                minItems: 1
+                uniqueItems: true
+                description: "each window runs from movement onset to this many ms after it (paper 150 and 620)"
+              onset_ms: {type: number, description: "movement onset on the recordings' time axis (ms; 0 when aligned on it)"}
+              subtract_cross_condition_mean: {type: boolean, description: remove the mean over speeds before PCA}
+          figure_speeds:
+            type: array
+            items: {type: integer, minimum: 0}
+            minItems: 1
+            maxItems: 4
+            uniqueItems: true
+            description: "condition indices of the speeds whose hand paths Fig. 4 draws"
