@@ -9,6 +9,9 @@ MUSIM_TARGETS = [
     "results/p2_musim/activity/musim.nc",
     *expand("results/p2_musim/tables/{table}.{ext}", table=("kinematics", "neural_fit"),
             ext=("csv", "nc")),
+    "results/p2_musim/activity/ablations.nc",
+    "results/p2_musim/tables/ablations.csv",
+    "results/p2_musim/figures/fig4.png",
 ]
 # compare_musim reads the simulation and the recordings only: the analyses, not the training code
 MUSIM_ANALYSIS_CODE = ("steps/musim.py", "tasks/cycling.py", "analysis/_validation.py",
@@ -106,6 +109,66 @@ rule compare_musim:
     params:
         analysis=MUSIM["analysis"],
         code=code_version(*MUSIM_ANALYSIS_CODE),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
+# Fig. 4 (§2.6): the configured controller (musim.ablations.controller) intact and with parts
+# removed at test time; the ablation and jPCA code, not the training code, besides the rollout
+MUSIM_ABLATION = MUSIM["ablations"]
+MUSIM_ABLATION_CODE = ("steps/musim_ablation.py", "steps/musim.py", "tasks/cycling.py",
+                       "envs/musim.py", "envs/musim_model.py", "envs/musim_obs.py",
+                       "envs/musim_targets.py", "models/musim_controller.py",
+                       "train/musim_rollout.py", "analysis/_validation.py", "analysis/jpca.py",
+                       "analysis/pca.py", "compare.py")
+
+
+rule ablate_musim:
+    input:
+        model=f"results/p2_musim/models/{MUSIM_ABLATION['controller']}.pt",
+        recordings=musim_recordings(),
+    output:
+        activity="results/p2_musim/activity/ablations.nc",
+        csv=report("results/p2_musim/tables/ablations.csv", caption="../report/p2_ablations.rst",
+                   category=P2_CATEGORY, subcategory="Tables", labels={"table": "ablations"}),
+        nc="results/p2_musim/tables/ablations.nc",
+    log:
+        "results/logs/ablate_musim/ablations.log",
+    benchmark:
+        "results/benchmarks/ablate_musim/ablations.tsv",
+    params:
+        session=MUSIM["session"],
+        env=MUSIM["env"],
+        task=MUSIM_TASK,
+        seed=MUSIM["sac"]["seed"],
+        ablations=MUSIM_ABLATION,
+        code=code_version(*MUSIM_ABLATION_CODE),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
+rule plot_p2_fig4:
+    input:
+        activity="results/p2_musim/activity/ablations.nc",
+        table="results/p2_musim/tables/ablations.nc",
+    output:
+        png=report("results/p2_musim/figures/fig4.png", caption="../report/p2_fig4.rst",
+                   category=P2_CATEGORY, subcategory="Figures", labels={"figure": "fig4"}),
+        data="results/p2_musim/figures/fig4.nc",
+    log:
+        "results/logs/plot_p2_fig4/fig4.log",
+    benchmark:
+        "results/benchmarks/plot_p2_fig4/fig4.tsv",
+    params:
+        jpca=MUSIM_ABLATION["jpca"],
+        figure_speeds=MUSIM_ABLATION["figure_speeds"],
+        code=code_version("steps/musim_ablation.py", "figures/p2_ablation.py",
+                          "figures/style.py", "analysis/_validation.py", "analysis/jpca.py",
+                          "analysis/pca.py", "compare.py"),
     conda:
         ENV
     script:
