@@ -84,6 +84,32 @@ def test_musim_neural_fit_table_scores_every_split_model_and_analysis(tiny_run, 
     read_artifact(p2 / "neural_fit.nc", dims={"score": ("row",)})
 
 
+def test_musim_ablations_run_every_ablation_and_the_intact_run_is_the_simulation(tiny_run,
+                                                                                 config):
+    import numpy as np
+    import pandas as pd
+
+    p2 = tiny_run / "results/p2_musim"
+    runs = read_artifact(p2 / "activity/ablations.nc",
+                         dims={"rates": ("ablation", "condition", "time", "unit")})
+    removed = config["musim"]["ablations"]["removed"]
+    assert runs.ablation.values.tolist() == ["intact", *removed]
+    musim = read_artifact(p2 / "activity/musim.nc")
+    np.testing.assert_array_equal(runs.rates.sel(ablation="intact").values, musim.rates.values)
+    table = pd.read_csv(p2 / "tables/ablations.csv")
+    mse = table[table.metric == "kinematic_mse"]
+    assert sorted(set(zip(mse.ablation, mse.split))) == sorted(
+        (a, s) for a in runs.ablation.values
+        for s in ("train", "interpolated", "extrapolated", "all"))
+    assert (mse.value > 0).all()
+    windows = config["musim"]["ablations"]["jpca"]["windows_ms"]
+    jpc = table[table.metric == "jpc_variance"]
+    assert sorted(set(zip(jpc.ablation, jpc.window_ms))) == sorted(
+        (a, float(w)) for a in runs.ablation.values for w in windows)
+    assert (p2 / "figures/fig4.png").is_file()
+    read_artifact(p2 / "tables/ablations.nc", dims={"value": ("row",)})
+
+
 def test_monkey_alignment_table_has_both_methods_and_monkeys(tiny_run):
     import pandas as pd
 
