@@ -524,3 +524,26 @@ musim:
     # Neither paper gives these numbers: 20 bins keep >= 1 sample per bin at 2.6 Hz and 10 ms.
     phase_bins: 20
     soft_norm_offset: 1.0     # the jPCA's normalisation, so both analyses see the same rates
+  ablations:
+    # P2 §2.6, Fig. 4 (ablate_musim, plot_p2_fig4): a trained controller run with parts of it
+    # removed at test time, on every recorded speed. The paper ablates the ηµSim controller.
+    controller: nusim         # results/p2_musim/models/{controller}.pt (musim.controllers)
+    # ablation -> what it removes: observation channels (of musim.env.channels), fed 0 in their
+    # slots for the whole episode (the paper's "eliminating"; 0 is what the policy gets from a
+    # silent input), or `recurrent`: the RNN's W_hh set to 0 (its bias kept: it is a constant
+    # drive, not a connection). The intact controller always runs too, as `intact`. Feedback
+    # groups (§3.6 "visual and proprioceptive feedback"): proprioception = the muscles'
+    # activation, length and velocity and the joints' angle and velocity; vision = the hand's
+    # and the target's position and velocity and the hand - target difference.
+    removed:
+      recurrent: [recurrent]
+      task: [task]            # the speed scalar
+      proprioception: [muscle_activation, muscle_length, muscle_velocity, joint_angle,
+                       joint_velocity]
+      vision: [hand_position, hand_velocity, target_position, target_velocity,
+               hand_target_difference]
+      proprioception_vision: [muscle_activation, muscle_length, muscle_velocity, joint_angle,
+                              joint_velocity, hand_position, hand_velocity, target_position,
+                              target_velocity, hand_target_difference]
+    # jPCA of each ablation: musim.jpca's PCs and windows from musim.onset_ms
+    figure_speeds: [1, 6]     # Fig. 4 hand paths: 0.8 Hz (a training speed), 2.3 Hz (extrapolated)

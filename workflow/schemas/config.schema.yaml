@@ -683,7 +683,7 @@ properties:
     type: object
     additionalProperties: false
     description: P2 µSim (§2.1, §3.2-3.13), a SAC-trained controller tracking the recorded cycling kinematics
-    required: [session, env, task, sac, analysis, controllers, onset_ms, jpca, ellipses]
+    required: [session, env, task, sac, analysis, controllers, onset_ms, jpca, ellipses, ablations]
     properties:
       session: {type: string, minLength: 1, description: the cycling session whose preprocessed hand_pos the hand tracks}
       env:
@@ -834,3 +834,27 @@ properties:
         properties:
           phase_bins: {type: integer, minimum: 3, default: 20, description: "phase bins per cycle of the cycle averages (each needs a sample at every speed)"}
           soft_norm_offset: {type: [number, "null"], exclusiveMinimum: 0, default: 1.0, description: "divide each unit by its range + this first; null: raw rates"}
+      ablations:
+        type: object
+        additionalProperties: false
+        description: "ablate_musim, plot_p2_fig4: test-time ablations of a trained controller (P2 §2.6, Fig. 4)"
+        required: [controller, removed, figure_speeds]
+        properties:
+          controller: {type: string, pattern: "^[A-Za-z0-9_]+$", description: "the controller ablated: results/p2_musim/models/{controller}.pt (paper: the ηµSim controller)"}
+          removed:
+            type: object
+            minProperties: 1
+            description: "ablation name -> what it removes: observation channels of musim.env.channels (fed 0) and/or recurrent (the RNN's W_hh = 0); the intact controller always runs as intact"
+            propertyNames: {pattern: "^[A-Za-z0-9_]+$", not: {const: intact}}
+            additionalProperties:
+              type: array
+              items: {type: string, minLength: 1}
+              minItems: 1
+              uniqueItems: true
+          figure_speeds:
+            type: array
+            items: {type: integer, minimum: 0}
+            minItems: 1
+            maxItems: 4
+            uniqueItems: true
+            description: "condition indices of the speeds whose hand paths Fig. 4 draws"
