@@ -464,6 +464,24 @@ musim:
     checkpoint_every: 25
     log_every: 25
     eval_every: 25            # rounds between deterministic evaluations (training curves)
+  openloop:
+    # P2 §2.2 baseline 1: the goal-driven open-loop RNN (refs. [20, 21]) trained to turn the speed
+    # scalar (the task input µSim sees, Hz) into the recorded EMG of the training speeds
+    # (train_openloop). The paper gives no size or training settings for it: 256 tanh units as
+    # the µSim RNN, and the µSim constraints alpha, beta (§3.12, after ref. [21]).
+    n_hidden: 256
+    # Leaky units: with tau = one bin (a discrete RNN like µSim's) the network did not learn the
+    # EMG from a constant input in 500 steps (R² ~ 0 at gain 1 and 1.5); at 50 ms it fits the
+    # training speeds to R² 0.97 within 150 steps (prototype, tiny session).
+    tau_ms: 50.0
+    gain: 1.5                 # initial recurrent weights N(0, gain^2 / n_hidden)
+    n_iterations: 1000        # full-batch Adam steps (about 40 s on one core)
+    lr: 1.0e-3
+    grad_clip: 1.0            # gradient-norm clip against exploding gradients over 200 steps
+    l2_weight: 0.001          # alpha: L2 on input and output weights
+    rate_weight: 0.01         # beta: mean squared rate
+    seed: 0
+    log_every: 50             # steps between points of the training curve
   analysis:
     # P2 §3.14-3.17, the paper's values: compare_musim, RNN activity vs the recorded neurons
     n_pcs: 10                 # CCA: PCs per side before CCA
@@ -471,7 +489,7 @@ musim:
     ridge_alpha: 5.0e-2       # LRA ridge penalty (leave-one-condition-out over speeds)
     procrustes_equalise: auto # PCA of the RNN to the neurons' count, or zero padding if fewer
     # LRA baselines (§2.2): recorded fields (condition, time, channel) side by side as predictors.
-    # The open-loop goal-driven RNN (speed scalar -> EMG) needs its own training: not here yet.
+    # The open-loop goal-driven RNN (musim.openloop) is always compared too, as model openloop.
     baselines:
       emg: [emg]
       kinematics: [hand_pos, hand_vel]

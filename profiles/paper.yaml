@@ -59,3 +59,5 @@ musim:
   env: {reward: exponential, w_d: 5.0, terminate_distance: null}
   sac: {n_rounds: 5000, batch_episodes: 8, tau: 0.005, lr: 3.0e-4, init_temperature: 1.0,
         critic: rnn, critic_hidden: 256}
+  # openloop (the open-loop RNN baseline, §2.2): the paper gives no size or training settings
+  # for it, so config.yaml's apply

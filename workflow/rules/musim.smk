@@ -10,7 +10,10 @@ MUSIM_TARGETS = [
     *expand("results/p2_musim/tables/{table}.{ext}", table=("kinematics", "neural_fit"),
             ext=("csv", "nc")),
 ]
-# compare_musim reads the simulation and the recordings only: the analyses, not the training code
+# the open-loop RNN baseline (speed -> EMG); steps/musim.py holds the input checks it shares
+OPENLOOP_CODE = ("steps/musim_openloop.py", "steps/musim.py", "tasks/cycling.py",
+                 "models/openloop_rnn.py", "train/openloop.py")
+# compare_musim reads the simulations and the recordings only: the analyses, not the training code
 MUSIM_ANALYSIS_CODE = ("steps/musim.py", "tasks/cycling.py", "analysis/_validation.py",
                        "analysis/pca.py", "analysis/cca.py", "analysis/lra.py",
                        "analysis/procrustes.py")
@@ -91,9 +94,34 @@ rule evaluate_musim:
         RUN_STEP
 
 
+# P2 §2.2 baseline 1: the goal-driven open-loop RNN, trained to turn the speed scalar into the
+# recorded EMG of the training speeds (seconds to a minute on one core: no resume), run on every
+# speed for the LRA comparison.
+rule train_openloop:
+    input:
+        recordings=musim_recordings(),
+    output:
+        model="results/p2_musim/models/openloop.pt",
+        activity="results/p2_musim/activity/openloop.nc",
+    log:
+        "results/logs/train_openloop/openloop.log",
+    benchmark:
+        "results/benchmarks/train_openloop/openloop.tsv",
+    params:
+        session=MUSIM["session"],
+        task=MUSIM_TASK,
+        openloop=MUSIM["openloop"],
+        code=code_version(*OPENLOOP_CODE),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
 rule compare_musim:
     input:
         activity="results/p2_musim/activity/musim.nc",
+        openloop="results/p2_musim/activity/openloop.nc",
         recordings=musim_recordings(),
     output:
         csv=report("results/p2_musim/tables/neural_fit.csv", caption="../report/p2_neural_fit.rst",

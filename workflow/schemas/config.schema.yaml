@@ -680,7 +680,7 @@ properties:
     type: object
     additionalProperties: false
     description: P2 µSim (§2.1, §3.2-3.13), a SAC-trained controller tracking the recorded cycling kinematics
-    required: [session, env, task, sac, analysis]
+    required: [session, env, task, sac, openloop, analysis]
     properties:
       session: {type: string, minLength: 1, description: the cycling session whose preprocessed hand_pos the hand tracks}
       env:
@@ -760,6 +760,22 @@ properties:
           checkpoint_every: {type: integer, minimum: 1, default: 25, description: rounds between resume checkpoints}
           log_every: {type: integer, minimum: 1, default: 25, description: rounds between progress lines in the log}
           eval_every: {type: integer, minimum: 0, default: 25, description: rounds between deterministic evaluations (0 never)}
+      openloop:
+        type: object
+        additionalProperties: false
+        description: "train_openloop: the open-loop goal-driven RNN, speed scalar -> recorded EMG (P2 §2.2 baseline 1; motorloop.train.openloop.OpenLoopSettings)"
+        required: [n_hidden, tau_ms, n_iterations, lr, seed]
+        properties:
+          n_hidden: {type: integer, minimum: 1, default: 256, description: tanh units (the paper gives none; 256 as the µSim RNN)}
+          tau_ms: {type: number, exclusiveMinimum: 0, default: 50.0, description: "unit time constant (at least the recordings' bin; one bin = a discrete-time RNN)"}
+          gain: {type: number, minimum: 0, default: 1.5, description: "initial recurrent weights N(0, gain^2 / n_hidden)"}
+          n_iterations: {type: integer, minimum: 1, description: full-batch Adam steps on the training speeds}
+          lr: {type: number, exclusiveMinimum: 0, description: Adam step size}
+          grad_clip: {type: [number, "null"], exclusiveMinimum: 0, default: 1.0, description: "gradient-norm clip; null: none"}
+          l2_weight: {type: number, minimum: 0, default: 0.001, description: "L2 on input and output weights (µSim's alpha 0.001)"}
+          rate_weight: {type: number, minimum: 0, default: 0.01, description: "mean squared rate penalty (µSim's beta 0.01)"}
+          seed: {type: integer, minimum: 0, description: initial weights}
+          log_every: {type: integer, minimum: 1, default: 50, description: steps between points of the training curve}
       analysis:
         type: object
         additionalProperties: false

@@ -27,15 +27,22 @@ log = logging.getLogger("motorloop")
 torch.set_num_threads(1)
 
 _KINEMATICS = "hand_pos"
+_OPENLOOP = "openloop"        # the open-loop RNN's model name in the neural-fit table
 
 
 def _recordings(path) -> xr.Dataset:
     """The preprocessed cycling session: hand paths (condition, time, channel) on a regular grid."""
     ds = read_artifact(path, dims={_KINEMATICS: ("condition", "time", f"{_KINEMATICS}_channel")})
+    _regular_time(ds, path)
+    return ds
+
+
+def _regular_time(ds: xr.Dataset, path) -> float:
+    """The time step of ``ds`` (s), which must be regular."""
     steps = np.diff(ds["time"].values)
     if steps.size == 0 or not np.allclose(steps, steps[0]) or not steps[0] > 0:
         raise InputError(path, "time", "need at least 2 equally spaced, increasing time points")
-    return ds
+    return float(steps[0])
 
 
 def _speeds(recordings: xr.Dataset, params, path) -> np.ndarray:
@@ -223,20 +230,34 @@ def _finite(values: np.ndarray, path, field: str) -> None:
                          f"position {condition}, time index {time}")
 
 
-def _on_activity_grid(activity: xr.Dataset, recordings: xr.Dataset, paths) -> xr.Dataset:
-    """The recordings on the simulation's conditions and time points (a prefix of their grid:
-    :func:`simulate_musim` scores the hand against the recorded path step by step)."""
-    activity_path, recordings_path = paths
-    ours, theirs = activity["condition"].values, recordings["condition"].values
-    if ours.shape != theirs.shape or not np.array_equal(ours, theirs):
-        raise InputError(activity_path, "condition", f"conditions {ours.tolist()}, the "
-                         f"recordings {recordings_path} have {theirs.tolist()}")
+def _on_activity_grid(activity: xr.Dataset, other: xr.Dataset, paths,
+                      blame: str = "activity") -> xr.Dataset:
+    """``other`` (the recordings, or the open-loop RNN run on their grid) on the simulation's
+    conditions and time points, a prefix of its grid (:func:`simulate_musim` scores the hand
+    against the recorded path step by step).
+
+    A mismatch is an InputError naming the file at fault: the simulation (``blame`` =
+    ``"activity"``: it must follow the recordings) or ``other`` (``"other"``).
+    """
+    activity_path, other_path = paths
+    ours, theirs = activity["condition"].values, other["condition"].values
     n = activity.sizes["time"]
-    grid = recordings["time"].values[:n]
+    grid = other["time"].values[:n]
+    if blame == "activity":
+        culprit, conditions = activity_path, (f"conditions {ours.tolist()}, the recordings "
+                                              f"{other_path} have {theirs.tolist()}")
+        times = (f"{n} time points that are not the first {n} of the recordings' time grid "
+                 f"({other_path})")
+    else:
+        culprit, conditions = other_path, (f"conditions {theirs.tolist()}, the simulation "
+                                           f"{activity_path} has {ours.tolist()}")
+        times = (f"its time grid does not start with the {n} time points of the simulation "
+                 f"{activity_path}")
+    if ours.shape != theirs.shape or not np.array_equal(ours, theirs):
+        raise InputError(culprit, "condition", conditions)
     if grid.size != n or not np.allclose(activity["time"].values, grid, rtol=0, atol=1e-9):
-        raise InputError(activity_path, "time", f"{n} time points that are not the first {n} "
-                         f"of the recordings' time grid ({recordings_path})")
-    return recordings.isel(time=slice(0, n))
+        raise InputError(culprit, "time", times)
+    return other.isel(time=slice(0, n))
 
 
 def _predictors(recordings: xr.Dataset, fields, path) -> xr.DataArray:
@@ -254,10 +275,18 @@ def _predictors(recordings: xr.Dataset, fields, path) -> xr.DataArray:
                         coords={"condition": recordings["condition"].values})
 
 
+def _openloop_rates(activity: xr.Dataset, path, activity_path) -> xr.DataArray:
+    """The open-loop RNN's rates (``train_openloop``) on the simulation's grid."""
+    openloop = read_artifact(path, dims={"rates": ("condition", "time", "unit")})
+    openloop = _on_activity_grid(activity, openloop, (activity_path, path), blame="other")
+    _finite(openloop["rates"].values, path, "rates")
+    return openloop["rates"]
+
+
 def compare_musim(inputs, outputs, params):
     """The µSim RNN activity against the recorded cycling neurons (P2 Fig. 2): CCA with
-    inverse-CCA reconstruction, ridge LRA next to the EMG and kinematics baselines, and
-    Procrustes disparity, per split and over all speeds."""
+    inverse-CCA reconstruction, ridge LRA next to the baselines (the open-loop RNN, recorded
+    EMG and kinematics), and Procrustes disparity, per split and over all speeds."""
     from motorloop.tasks.cycling import neural_fit_table
 
     neural = ("condition", "time", "unit")
@@ -270,8 +299,12 @@ def compare_musim(inputs, outputs, params):
     if flat:  # ridge_lra gives them NaN R², left out of the means over neurons
         log.info("LRA leaves out %d (condition, neuron) pairs without variance over time", flat)
     settings = params["analysis"]
-    baselines = {name: _predictors(recordings, fields, inputs.recordings)
-                 for name, fields in settings["baselines"].items()}
+    if _OPENLOOP in settings["baselines"]:
+        raise InputError("config", f"musim.analysis.baselines.{_OPENLOOP}", "the open-loop "
+                         "RNN's rows have this name: give the recorded baseline another")
+    baselines = {_OPENLOOP: _openloop_rates(activity, inputs.openloop, inputs.activity)}
+    baselines.update({name: _predictors(recordings, fields, inputs.recordings)
+                      for name, fields in settings["baselines"].items()})
     try:
         table = neural_fit_table(activity["rates"], recordings["rates"], baselines,
                                  activity["split"].values, n_pcs=settings["n_pcs"],
