@@ -103,7 +103,7 @@ def test_rows_cover_each_analysis_model_and_present_split_then_overall():
 
 
 def _files(tmp_path, rates_nan=None, recorded_nan=None, time_shift=0.0, conditions=None,
-           drop=None):
+           drop=None, openloop_time=50, openloop_conditions=None, openloop_nan=None):
     recorded, latents = _recorded()
     rng = np.random.default_rng(7)
     time = recorded.time.values
@@ -121,9 +121,18 @@ def _files(tmp_path, rates_nan=None, recorded_nan=None, time_shift=0.0, conditio
     activity = xr.Dataset({"rates": (DIMS, rates), "split": ("condition", SPLITS)},
                           coords={"condition": np.arange(8) if conditions is None else conditions,
                                   "time": time[:45] + time_shift})
+    # the open-loop RNN runs on the recordings' whole grid, the simulation on its first 45 points
+    openloop = latents[:, :openloop_time] @ rng.standard_normal((10, 16))
+    if openloop_nan is not None:
+        openloop[openloop_nan] = np.nan
+    openloop = xr.Dataset({"rates": (DIMS, openloop), "split": ("condition", SPLITS)},
+                          coords={"condition": np.arange(8) if openloop_conditions is None
+                                  else openloop_conditions, "time": time[:openloop_time]})
     paths = Namedlist(fromdict={"activity": str(tmp_path / "musim.nc"),
+                                "openloop": str(tmp_path / "openloop.nc"),
                                 "recordings": str(tmp_path / "D_cycling.nc")})
     write_artifact(activity, paths.activity, attrs_for("simulate_musim", {}, []))
+    write_artifact(openloop, paths.openloop, attrs_for("train_openloop", {}, []))
     write_artifact(recordings, paths.recordings, attrs_for("preprocess_session", {}, []))
     return paths
 
@@ -138,9 +147,15 @@ def _compare(tmp_path, inputs, settings=SETTINGS):
 def test_the_step_scores_the_simulation_on_the_first_time_points_of_the_recordings(tmp_path):
     outputs = _compare(tmp_path, _files(tmp_path))
     table = pd.read_csv(outputs.csv)
-    assert set(table.model) == {"musim", "emg", "kinematics"}
+    assert set(table.model) == {"musim", "openloop", "emg", "kinematics"}
     musim = table[(table.model == "musim") & (table.analysis != "procrustes_disparity")]
     assert (musim.score > 0.99).all()
+    # the open-loop rates are a linear map of the recordings' latents: LRA fits them, on every
+    # split; random EMG does not
+    lra = table[table.analysis == "lra_r2"].set_index(["model", "split"]).score
+    assert lra["openloop"].index.tolist() == ["train", "interpolated", "extrapolated", "overall"]
+    assert (lra["openloop"] > 0.99).all() and (lra["emg"] < 0.5).all()
+    assert list(dict.fromkeys(table.model)) == ["musim", "openloop", "emg", "kinematics"]
     stored = read_artifact(outputs.nc, dims={"score": ("row",)})
     np.testing.assert_allclose(stored.score.values, table.score.values, rtol=1e-5)
 
@@ -151,6 +166,9 @@ def test_the_step_scores_the_simulation_on_the_first_time_points_of_the_recordin
     ({"rates_nan": (2, 7, 0)}, "activity", "rates"),
     ({"recorded_nan": (3, 1, 4)}, "recordings", "rates"),
     ({"drop": "emg"}, "recordings", "emg"),
+    ({"openloop_conditions": np.arange(8) + 1}, "openloop", "condition"),
+    ({"openloop_time": 40}, "openloop", "time"),
+    ({"openloop_nan": (0, 44, 3)}, "openloop", "rates"),
 ])
 def test_bad_input_stops_with_the_file_and_field_and_writes_nothing(tmp_path, case, source,
                                                                      field):
@@ -172,3 +190,16 @@ def test_more_pcs_than_units_names_both_files(tmp_path):
     with pytest.raises(InputError, match=rf"{inputs.activity} vs {inputs.recordings}: rates: "
                                          ".*n_components = 25"):
         _compare(tmp_path, inputs, {**SETTINGS, "n_pcs": 25})
+
+
+def test_open_loop_values_beyond_the_simulated_window_are_not_read(tmp_path):
+    # the simulation covers the first 45 time points: a NaN at point 47 of the open-loop run
+    # lies outside the compared window
+    outputs = _compare(tmp_path, _files(tmp_path, openloop_nan=(0, 47, 3)))
+    assert pd.read_csv(outputs.csv).score.notna().all()
+
+
+def test_a_recorded_baseline_named_openloop_is_a_config_error(tmp_path):
+    settings = {**SETTINGS, "baselines": {"openloop": ["emg"]}}
+    with pytest.raises(InputError, match="^config: musim.analysis.baselines.openloop: "):
+        _compare(tmp_path, _files(tmp_path), settings)

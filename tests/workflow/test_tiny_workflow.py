@@ -2,6 +2,7 @@
 
 import re
 
+import numpy as np
 import pytest
 
 from motorloop.io.artifacts import read_artifact
@@ -76,12 +77,28 @@ def test_musim_neural_fit_table_scores_every_split_model_and_analysis(tiny_run, 
     baselines = list(config["musim"]["analysis"]["baselines"])
     assert sorted(set(zip(table.analysis, table.model))) == sorted(
         [("cca_r2", "musim"), ("procrustes_disparity", "musim")]
-        + [("lra_r2", model) for model in ["musim", *baselines]])
+        + [("lra_r2", model) for model in ["musim", "openloop", *baselines]])
+    openloop = table[(table.analysis == "lra_r2") & (table.model == "openloop")]
+    assert openloop.split.tolist() == ["train", "interpolated", "extrapolated", "overall"]
     assert set(table.split) == {"train", "interpolated", "extrapolated", "overall"}
     assert table.score.notna().all()
     disparity = table[table.analysis == "procrustes_disparity"].score
     assert disparity.between(0, 1).all()
     read_artifact(p2 / "neural_fit.nc", dims={"score": ("row",)})
+
+
+def test_openloop_rnn_runs_on_every_speed_with_its_emg_fit(tiny_run, config):
+    p2 = tiny_run / "results/p2_musim"
+    activity = read_artifact(p2 / "activity/openloop.nc",
+                             dims={"rates": ("condition", "time", "unit"),
+                                   "emg_r2": ("condition",)})
+    speeds = config["synth"]["layouts"]["cycling"]["speeds_hz"]
+    assert activity.speed_hz.values.tolist() == speeds
+    assert activity.sizes["unit"] == 16  # tiny n_hidden
+    assert np.isfinite(activity.emg_r2.values).all()
+    log = (tiny_run / "results/logs/train_openloop/openloop.log").read_text()
+    assert "EMG R² train speeds" in log and "EMG R² extrapolated speeds" in log
+    assert (p2 / "models/openloop.pt").is_file()
 
 
 def test_monkey_alignment_table_has_both_methods_and_monkeys(tiny_run):
