@@ -65,3 +65,5 @@ musim:
     musim_delay: {env: {delay_ms: 60.0, terminate_distance: null}}
   # §3.15 (the defaults already): jPCA on the top 4 PCs, from onset to 150 and to 620 ms after it
   jpca: {n_pcs: 4, windows_ms: [150, 620], min_pc_variance: 0.9}
+  # openloop (the open-loop RNN baseline, §2.2): the paper gives no size or training settings
+  # for it, so config.yaml's apply

@@ -56,3 +56,4 @@ musim:
         eval_every: 1}
   use_pretrained: false       # the committed controllers are default-profile ones
   nusim: {n_units: 8}         # of the tiny RNN's 16 units
+  openloop: {n_hidden: 16, n_iterations: 20, log_every: 5}
