@@ -140,10 +140,12 @@ def trained(tmp_path_factory):
     model = Namedlist(fromdict={"model": str(tmp / "musim.pt"),
                                 "curves": str(tmp / "musim_curves.nc")})
     train_musim(Namedlist(fromdict={"recordings": recordings}), model,
-                {"session": "D_cycling", "env": FULL_ENV, "task": TASK, "sac": SAC})
+                {"session": "D_cycling", "controller": "musim", "env": FULL_ENV, "task": TASK,
+                 "sac": SAC, "nusim": None})
     inputs = Namedlist(fromdict={"model": model.model, "recordings": recordings})
     simulate_musim(inputs, Namedlist([str(tmp / "musim.nc")]),
-                   {"session": "D_cycling", "env": FULL_ENV, "task": TASK, "seed": 3})
+                   {"session": "D_cycling", "controller": "musim", "env": FULL_ENV, "task": TASK,
+                    "seed": 3})
     return tmp, inputs
 
 

@@ -32,7 +32,8 @@ def _files(tmp_path, drop=None, nan_in_recordings=False):
         recorded[2, 17, 3] = np.nan
     hand = ("condition", "time", "hand_pos_channel")
     activity = xr.Dataset({"rates": model, "hand_pos": (hand, _hand(model) + 1.0),
-                           "speed_hz": ("condition", SPEEDS), "split": ("condition", SPLITS)})
+                           "speed_hz": ("condition", SPEEDS), "split": ("condition", SPLITS)},
+                          attrs={"model": "musim"})
     recordings = xr.Dataset({"rates": recorded, "hand_pos": (hand, _hand(recorded))})
     paths = tmp_path / "activity.nc", tmp_path / "D_cycling.nc"
     for ds, path in zip((activity.drop_vars(drop or []), recordings), paths):
@@ -107,6 +108,9 @@ def _tables(tmp_path):
     kinematics = pd.DataFrame({"level": ["speed"] * 4 + ["split"] * 3, "split": SPLITS + [
         "train", "interpolated", "extrapolated"], "speed_hz": [*SPEEDS, np.nan, np.nan, np.nan],
         "trained": [1.0, 2.0, 3.0, 4.0, 2.0, 2.0, 4.0], "hold_still": 30.0, "untrained": 900.0})
+    # evaluate_musim scores every controller: the figure takes its own simulation's rows
+    kinematics = pd.concat([kinematics.assign(controller="musim"),
+                            kinematics.assign(controller="nusim", trained=99.0)])
     rows = [("cca_r2", "musim", split, 0.5 + i / 10) for i, split in
             enumerate(["train", "interpolated", "extrapolated", "overall"])]
     rows += [("lra_r2", model, split, score) for model, score in
