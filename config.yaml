@@ -474,8 +474,13 @@ musim:
     # EMG from a constant input in 500 steps (R² ~ 0 at gain 1 and 1.5); at 50 ms it fits the
     # training speeds to R² 0.97 within 150 steps (prototype, tiny session).
     tau_ms: 50.0
-    gain: 1.5                 # initial recurrent weights N(0, gain^2 / n_hidden)
-    n_iterations: 1000        # full-batch Adam steps (about 40 s on one core)
+    # Initial recurrent weights N(0, gain^2 / n_hidden). Measured on the default session (EMG R²
+    # train / interpolated / extrapolated; compare_musim's LRA R² of the rates, same order):
+    # gain 1.5 (a chaotic start): EMG 0.978 / 0.701 / -0.583, LRA -10.4 / -5.08 / -0.73;
+    # gain 1.0: EMG 0.975 / 0.946 / -0.365, LRA -1.85 / -0.66 / -0.47. 1.0 for its better EMG
+    # on unseen speeds (the EMG alone decided; the neurons played no part).
+    gain: 1.0
+    n_iterations: 1000        # full-batch Adam steps (train_openloop 120-173 s, shared 2 cores)
     lr: 1.0e-3
     grad_clip: 1.0            # gradient-norm clip against exploding gradients over 200 steps
     l2_weight: 0.001          # alpha: L2 on input and output weights

@@ -95,8 +95,8 @@ rule evaluate_musim:
 
 
 # P2 §2.2 baseline 1: the goal-driven open-loop RNN, trained to turn the speed scalar into the
-# recorded EMG of the training speeds (seconds to a minute on one core: no resume), run on every
-# speed for the LRA comparison.
+# recorded EMG of the training speeds (about 3 min on the shared 2-core machine, so no resume:
+# a killed job costs at most that), run on every speed for the LRA comparison.
 rule train_openloop:
     input:
         recordings=musim_recordings(),

@@ -768,7 +768,7 @@ properties:
         properties:
           n_hidden: {type: integer, minimum: 1, default: 256, description: tanh units (the paper gives none; 256 as the µSim RNN)}
           tau_ms: {type: number, exclusiveMinimum: 0, default: 50.0, description: "unit time constant (at least the recordings' bin; one bin = a discrete-time RNN)"}
-          gain: {type: number, minimum: 0, default: 1.5, description: "initial recurrent weights N(0, gain^2 / n_hidden)"}
+          gain: {type: number, minimum: 0, default: 1.0, description: "initial recurrent weights N(0, gain^2 / n_hidden)"}
           n_iterations: {type: integer, minimum: 1, description: full-batch Adam steps on the training speeds}
           lr: {type: number, exclusiveMinimum: 0, description: Adam step size}
           grad_clip: {type: [number, "null"], exclusiveMinimum: 0, default: 1.0, description: "gradient-norm clip; null: none"}

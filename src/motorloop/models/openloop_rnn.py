@@ -16,9 +16,9 @@ The leak matters: with ``dt / tau = 1`` (a discrete-time RNN such as µSim's) th
 not learn the oscillating EMG from a constant input in 500 Adam steps (EMG R² near 0), with
 ``tau`` = 5 bins it did (config.yaml ``musim.openloop``).
 
-Initial weights, all drawn from ``seed``: ``W_H ~ N(0, gain^2 / N)`` (``gain`` 1.5 starts the
-network with dynamics of its own, the usual start of such rate networks), ``W_I ~ N(0, 1)``,
-``b = 0``, and the readout in PyTorch's default ``Linear`` range.
+Initial weights, all drawn from ``seed``: ``W_H ~ N(0, gain^2 / N)`` (``gain`` above 1 starts
+the network chaotic, at 1 on the edge of it), ``W_I ~ N(0, 1)``, ``b = 0``, and the readout in
+PyTorch's default ``Linear`` range.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ class OpenLoopRNN(nn.Module):
     """
 
     def __init__(self, n_inputs: int = 1, n_hidden: int = 256, n_outputs: int = 1,
-                 alpha: float = 0.2, gain: float = 1.5, seed: int = 0):
+                 alpha: float = 0.2, gain: float = 1.0, seed: int = 0):
         super().__init__()
         for name, value in (("n_inputs", n_inputs), ("n_hidden", n_hidden),
                             ("n_outputs", n_outputs)):

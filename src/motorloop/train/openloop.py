@@ -65,7 +65,7 @@ class OpenLoopSettings:
 
     n_hidden: int = 256
     tau_ms: float = 50.0
-    gain: float = 1.5
+    gain: float = 1.0
     n_iterations: int = 1000
     lr: float = 1e-3
     grad_clip: float | None = 1.0
