@@ -471,14 +471,14 @@ musim:
   # The controllers the stage trains, each the musim.env and musim.sac above with these changes:
   # µSim itself, ηµSim (§2.3, §3.13: RNN units follow the recorded neurons, musim.nusim) and the
   # delay experiment (§2.6: the whole observation 60 ms old).
-  # The delayed controller ends its training episodes 15 cm from the target, not 8: with 60 ms
-  # old feedback the 8 cm rule ended them after about 12 steps, and in 400 rounds it reached
-  # 547 cm^2 on the training speeds (holding still: 31); with the recurrent critic, 1220 cm^2
-  # after 325 of 800 rounds.
+  # The delayed controller is µSim with 60 ms old feedback, trained in the same budget. It does
+  # not learn the task in it (workflow/checkpoints/p2/README.md): 547 cm^2 on the training
+  # speeds after 400 rounds (holding still: 31). Ending its episodes at 15 cm instead of 8 gave
+  # 553 cm^2, the recurrent critic 1220 cm^2 after 325 of 800 rounds.
   controllers:
     musim: {}
     nusim: {nusim: true}
-    musim_delay: {env: {delay_ms: 60.0, terminate_distance: 0.15}}
+    musim_delay: {env: {delay_ms: 60.0}}
   nusim:
     # The recorded neurons (all of the session's, null, or the first n) follow the first RNN units
     # on the training speeds, each scaled to [0, 1] over them (min-max: the RNN's rates are tanh
