@@ -475,3 +475,29 @@ musim:
     baselines:
       emg: [emg]
       kinematics: [hand_pos, hand_vel]
+  reaching:
+    # P2 Fig. 5: µSim trained on the 8 centre-out reaches of one CO session (the paper's
+    # reaching monkey is not the cycling one; here neither is), in the cycling stage's
+    # environment (musim.env: model, reward, observation channels), so that the cycling µSim
+    # observes the reaches exactly as it observed cycling.
+    session: C_co_1           # the preprocessed centre-out session (preprocess.co)
+    # The task scalar of every target. The target's path is observed (target position and
+    # velocity, hand - target difference), so a reach needs no condition code, and one scalar
+    # for 8 directions on a circle (e.g. index / 8) would put neighbouring targets 0 and 7 at
+    # its two ends. 0 is the ablated task input (P2 Fig. 4): the cycling µSim, trained with
+    # the speed (0.5-1.7 Hz) as its scalar, meets the reaches with its task input removed.
+    task_value: 0.0
+    # CCA, LRA and Procrustes on the movement period (P2 §3.16: LRA "for the movement period"):
+    # s after movement onset, null = to the recordings' end (preprocess.co.window_ms)
+    movement_window_s: [0.0, null]
+    baselines:                # LRA models of the neurons from recorded fields (§2.3: kinematics)
+      kinematics: [hand_pos, hand_vel]
+    sac:
+      # The sizes of the reaching run; everything else is musim.sac's (the same algorithm,
+      # step sizes and widths as the cycling µSim). Measured on the shared 2-core machine:
+      # REACHING_MEASURED
+      n_rounds: 150
+      # Rounds between deterministic evaluations, and between the policy snapshots kept as
+      # further controllers: the sweep from random to trained over which Fig. 5e relates
+      # Procrustes disparity to kinematic MSE (the paper trained several controllers).
+      eval_every: 10

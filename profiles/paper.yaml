@@ -59,3 +59,6 @@ musim:
   env: {reward: exponential, w_d: 5.0, terminate_distance: null}
   sac: {n_rounds: 5000, batch_episodes: 8, tau: 0.005, lr: 3.0e-4, init_temperature: 1.0,
         critic: rnn, critic_hidden: 256}
+  # the paper gives no training length for reaching: as long as its cycling run; a snapshot
+  # every 250 rounds gives 19 controllers between random and trained
+  reaching: {sac: {n_rounds: 5000, eval_every: 250}}

@@ -54,3 +54,5 @@ musim:
   sac: {n_rounds: 2, n_envs: 2, updates_per_round: 2, batch_episodes: 2, buffer_episodes: 8,
         n_ff: 16, n_rnn: 16, critic_hidden: 16, checkpoint_every: 1, log_every: 1,
         eval_every: 1}
+  reaching:
+    sac: {n_rounds: 2, eval_every: 1}

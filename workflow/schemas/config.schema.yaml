@@ -680,7 +680,7 @@ properties:
     type: object
     additionalProperties: false
     description: P2 µSim (§2.1, §3.2-3.13), a SAC-trained controller tracking the recorded cycling kinematics
-    required: [session, env, task, sac, analysis]
+    required: [session, env, task, sac, analysis, reaching]
     properties:
       session: {type: string, minLength: 1, description: the cycling session whose preprocessed hand_pos the hand tracks}
       env:
@@ -778,3 +778,39 @@ properties:
               type: array
               items: {type: string, minLength: 1}
               minItems: 1
+      reaching:
+        type: object
+        additionalProperties: false
+        description: "P2 Fig. 5: µSim trained on centre-out reaching, the cycling and a random µSim tested on it (musim_reaching.smk)"
+        required: [session, task_value, movement_window_s, baselines, sac]
+        properties:
+          session: {type: string, minLength: 1, description: the centre-out session whose preprocessed hand_pos the hand tracks and whose rates the RNN is compared with}
+          task_value: {type: number, description: "the task scalar of every target (0: the ablated task input; see config.yaml)"}
+          movement_window_s:
+            type: array
+            description: "[start, end] (s, the recordings' time; end null = their end) of the period CCA, LRA and Procrustes compare"
+            prefixItems: [{type: number}, {type: [number, "null"]}]
+            minItems: 2
+            maxItems: 2
+          baselines:
+            type: object
+            description: "LRA models of the neurons: name -> recorded (condition, time, channel) fields used side by side as predictors (paper: the kinematics)"
+            additionalProperties:
+              type: array
+              items: {type: string, minLength: 1}
+              minItems: 1
+          sac:
+            type: object
+            additionalProperties: false
+            description: "the reaching run's sizes; every other SAC setting is musim.sac's"
+            required: [n_rounds, eval_every]
+            properties:
+              n_rounds: {type: integer, minimum: 1, description: rounds of one episode per env then updates_per_round updates}
+              eval_every: {type: integer, minimum: 0, description: "rounds between deterministic evaluations and between the policy snapshots scored as further controllers (0: none)"}
+              n_envs: {type: integer, minimum: 1, description: environment copies stepped in lockstep}
+              updates_per_round: {type: integer, minimum: 1}
+              batch_episodes: {type: integer, minimum: 1, description: whole episodes per update}
+              buffer_episodes: {type: integer, minimum: 1, description: replay capacity in episodes (>= batch_episodes)}
+              seed: {type: integer, minimum: 0, description: initial weights and every random draw of the run (also the random µSim's weights)}
+              checkpoint_every: {type: integer, minimum: 1, description: rounds between resume checkpoints}
+              log_every: {type: integer, minimum: 1, description: rounds between progress lines in the log}
