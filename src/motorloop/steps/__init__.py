@@ -16,10 +16,10 @@ from types import ModuleType
 from threadpoolctl import threadpool_limits
 
 from motorloop.errors import InputError
-from motorloop.steps import data, musim, neural, p1, p3, report, robot
+from motorloop.steps import data, musim, musim_reaching, neural, p1, p3, report, robot
 
 log = logging.getLogger("motorloop")
-STAGES: tuple[ModuleType, ...] = (data, neural, p1, musim, p3, robot, report)
+STAGES: tuple[ModuleType, ...] = (data, neural, p1, musim, musim_reaching, p3, robot, report)
 
 
 def _steps() -> dict:
