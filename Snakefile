@@ -23,6 +23,7 @@ include: "workflow/rules/dtdm.smk"
 include: "workflow/rules/robot.smk"
 include: "workflow/rules/pretrain.smk"
 include: "workflow/rules/musim.smk"
+include: "workflow/rules/musim_reaching.smk"
 include: "workflow/rules/report.smk"
 
 
@@ -40,4 +41,5 @@ rule all:
         "results/p3_dtdm/tables/robot.csv",
         P1_TARGETS,
         MUSIM_TARGETS,
+        MUSIM_REACHING_TARGETS,
         list(RUN_SUMMARY.values()),

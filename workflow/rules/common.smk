@@ -5,6 +5,7 @@ from pathlib import Path
 import yaml
 from snakemake.utils import validate
 
+from motorloop.tasks.musim_reaching import snapshot_rounds
 from motorloop.train.p1_variants import (dr_models, evaluation_settings, model_specs,
                                          reverse_transfer_models, rtt_models, size_models,
                                          table3_models, task_settings)
@@ -165,3 +166,36 @@ def musim_recordings():
         raise ValueError(f"config musim.session: {session!r} is not a cycling session "
                          f"(cycling sessions: {', '.join(sessions_of('cycling')) or 'none'})")
     return f"results/neural/sessions/{session}.nc"
+
+
+# P2 reaching (musim_reaching.smk): the centre-out session, the controllers on it, and the
+# reaching run's settings.
+REACHING = MUSIM["reaching"]
+# the reaching run's SAC: the cycling run's algorithm, step sizes and widths, its own sizes
+REACHING_SAC = {**MUSIM["sac"], **REACHING["sac"]}
+REACHING_CONTROLLERS = ["reaching", "cycling", "random"] + (
+    ["snapshots"] if snapshot_rounds(REACHING_SAC["n_rounds"], REACHING_SAC["eval_every"]) else [])
+REACHING_TASK = {"task_value": REACHING["task_value"]}
+REACHING_MODEL = "results/p2_musim/models/musim_reaching.pt"
+REACHING_SNAPSHOTS = "results/p2_musim/models/musim_reaching_snapshots.pt"
+
+
+wildcard_constraints:
+    controller="|".join(REACHING_CONTROLLERS),
+
+
+def musim_reaching_recordings():
+    """The preprocessed centre-out session whose reaches and neurons the reaching µSim meets."""
+    session = REACHING["session"]
+    if session not in sessions_of("co"):
+        raise ValueError(f"config musim.reaching.session: {session!r} is not a centre-out "
+                         f"session (CO sessions: {', '.join(sessions_of('co')) or 'none'})")
+    return f"results/neural/sessions/{session}.nc"
+
+
+def musim_reaching_controller(wildcards):
+    """The files one controller's policy comes from (random: none, its seed and sizes only)."""
+    return {"reaching": {"model": REACHING_MODEL},
+            "snapshots": {"model": REACHING_MODEL, "snapshots": REACHING_SNAPSHOTS},
+            "cycling": {"model": "results/p2_musim/models/musim.pt"},
+            "random": {}}[wildcards.controller]

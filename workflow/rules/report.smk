@@ -11,6 +11,7 @@ STAGE_NAMES = {
     "robot": "P3 robot",
     "pretrain": "P1 pretraining",
     "musim": "P2 µSim",
+    "musim_reaching": "P2 µSim",
 }
 STAGE_OF_RULE = {
     r.name: STAGE_NAMES[Path(r.snakefile).stem]
