@@ -494,9 +494,12 @@ musim:
       kinematics: [hand_pos, hand_vel]
     sac:
       # The sizes of the reaching run; everything else is musim.sac's (the same algorithm,
-      # step sizes and widths as the cycling µSim). Measured on the shared 2-core machine:
-      # REACHING_MEASURED
-      n_rounds: 150
+      # step sizes and widths as the cycling µSim). A reach is 100 steps, half a cycling
+      # episode: measured on the shared 2-core machine, 1.0 CPU-s a round (250 rounds with a
+      # snapshot every 10: 252 CPU-s), so 170 rounds take about 3 min on one core. Deterministic
+      # MSE on the 8 reaches of C_co_1 at round 170: 3.56 cm^2 vs 18.3 holding still vs 855
+      # untrained; it oscillates (round 150: 14.0, 190: 2.28, 220: 9.79).
+      n_rounds: 170
       # Rounds between deterministic evaluations, and between the policy snapshots kept as
       # further controllers: the sweep from random to trained over which Fig. 5e relates
       # Procrustes disparity to kinematic MSE (the paper trained several controllers).
