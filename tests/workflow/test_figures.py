@@ -17,7 +17,8 @@ BASELINES = ROOT / "tests" / "baselines"
 FIGURES = ["neural/figures/pca_trajectories",
            *(f"p3_dtdm/figures/{fig}"
              for fig in ("fig1", "fig2", "fig4", "fig5", "fig6", "fig7", "fig8")),
-           *(f"p1_pretrain/figures/fig{n}" for n in range(3, 8))]
+           *(f"p1_pretrain/figures/fig{n}" for n in range(3, 8)),
+           "p2_musim/figures/fig5"]
 PIXEL_TOLERANCE = 2.0  # RMS over 0-255 grey levels
 
 

@@ -84,6 +84,30 @@ def test_musim_neural_fit_table_scores_every_split_model_and_analysis(tiny_run, 
     read_artifact(p2 / "neural_fit.nc", dims={"score": ("row",)})
 
 
+def test_musim_reaching_stage_scores_every_controller_and_draws_fig5(tiny_run, config):
+    import pandas as pd
+    import torch
+
+    p2 = tiny_run / "results/p2_musim"
+    snapshots = torch.load(p2 / "models/musim_reaching_snapshots.pt", weights_only=True)
+    assert snapshots["rounds"] == [1]  # profiles/tiny.yaml: 2 rounds, a snapshot every round
+    neural = ("condition", "time", "unit")
+    for controller in ("reaching", "cycling", "random"):
+        activity = read_artifact(p2 / f"activity/reaching_{controller}.nc", dims={"rates": neural})
+        assert activity.attrs["recordings"] == config["musim"]["reaching"]["session"]
+        assert activity.sizes["condition"] == config["synth"]["layouts"]["co"]["n_targets"]
+    read_artifact(p2 / "activity/reaching_snapshots.nc", dims={"rates": ("round", *neural)})
+    table = pd.read_csv(p2 / "tables/reaching.csv")
+    assert table.model.tolist() == ["reaching", "cycling", "random", "round_0001",
+                                    "hold_still", "kinematics"]
+    networks = table[table.kind != "baseline"]
+    assert networks[["kinematic_mse", "cca_r2", "lra_r2", "procrustes_disparity"]].notna().all(
+        ).all()
+    assert networks.procrustes_disparity.between(0, 1).all()
+    assert (table.kinematic_mse.dropna() > 0).all()
+    assert (p2 / "figures/fig5.png").stat().st_size > 0
+
+
 def test_monkey_alignment_table_has_both_methods_and_monkeys(tiny_run):
     import pandas as pd
 
@@ -113,9 +137,13 @@ def test_changing_one_preprocessing_parameter_reruns_only_its_downstream(repo_co
     # and what reads them
     p1 = {"compare_model_monkey": 10 + 8, "make_table3": 1, "make_family_table": 1,
           "make_reverse_table": 1, "plot_p1_fig4": 1, "plot_p1_fig5": 1}
+    # P2: the reaching µSim is trained on a CO session, so all of its stage reruns (4
+    # controllers: trained, snapshots, cycling, random)
+    p2 = {"train_musim_reaching": 1, "simulate_musim_reaching": 4,
+          "evaluate_musim_reaching": 1, "plot_p2_fig5": 1}
     assert _planned_jobs(result) == {"preprocess_session": 4, "plot_pca_trajectories": 1,
                                      "jpca_sessions": 1, "compare_session_pairs": 2,
-                                     "tabulate_monkey_alignment": 1, **p1,
+                                     "tabulate_monkey_alignment": 1, **p1, **p2,
                                      "summarise_benchmarks": 1, "all": 1}
 
 
