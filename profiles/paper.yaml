@@ -67,3 +67,6 @@ musim:
   jpca: {n_pcs: 4, windows_ms: [150, 620], min_pc_variance: 0.9}
   # openloop (the open-loop RNN baseline, §2.2): the paper gives no size or training settings
   # for it, so config.yaml's apply
+  # the paper gives no training length for reaching: as long as its cycling run; a snapshot
+  # every 250 rounds gives 19 controllers between random and trained
+  reaching: {sac: {n_rounds: 5000, eval_every: 250}}

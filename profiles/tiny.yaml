@@ -57,3 +57,5 @@ musim:
   use_pretrained: false       # the committed controllers are default-profile ones
   nusim: {n_units: 8}         # of the tiny RNN's 16 units
   openloop: {n_hidden: 16, n_iterations: 20, log_every: 5}
+  reaching:
+    sac: {n_rounds: 2, eval_every: 1}

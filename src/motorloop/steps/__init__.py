@@ -17,11 +17,12 @@ from threadpoolctl import threadpool_limits
 
 from motorloop.errors import InputError
 from motorloop.steps import (data, musim, musim_ablation, musim_dynamics, musim_openloop,
-                             musim_variants, neural, p1, p3, report, robot)
+                             musim_reaching, musim_variants, neural, p1, p3, report, robot)
 
 log = logging.getLogger("motorloop")
 STAGES: tuple[ModuleType, ...] = (data, neural, p1, musim, musim_openloop, musim_variants,
-                                  musim_dynamics, musim_ablation, p3, robot, report)
+                                  musim_dynamics, musim_ablation, musim_reaching, p3, robot,
+                                  report)
 
 
 def _steps() -> dict:
