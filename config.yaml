@@ -437,9 +437,9 @@ musim:
     speeds_hz: null           # speed of each condition (the task scalar); null: synth.layouts
   sac:
     # Sizes and step sizes are ours (default profile: minutes on 2 cores). Measured with these
-    # settings on the shared 2-core machine: the µSim stage in 7:55 (train_musim 457 s); MSE on
-    # the training speeds 4.76 cm^2 vs 31.5 holding still vs 923 untrained, interpolated 3.91,
-    # extrapolated 11.5. The deterministic eval MSE oscillates (3.9 at round 350, 48.5 at 375).
+    # settings (workflow/checkpoints/p2/README.md): 465-2249 s per controller on one core of the
+    # shared machine; µSim's MSE on the training speeds 3.87 cm^2 (kept round 350; the last
+    # round 4.76) vs 31.5 holding still vs 923 untrained, interpolated 2.31, extrapolated 14.6.
     n_rounds: 400             # a round: one episode per env, then updates_per_round updates
     n_envs: 4
     updates_per_round: 20

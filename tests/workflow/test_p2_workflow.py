@@ -1,7 +1,6 @@
 """The P2 dynamics and Figure 2 on the tiny profile: the jPCA table, the ellipses and the figure
 of the default controller, and a second controller's analyses by the same rules."""
 
-import shutil
 
 import pandas as pd
 import pytest
@@ -38,11 +37,7 @@ def test_jpca_ellipses_and_figure_2_of_the_musim_controller(tiny_run, config):
 
 
 def test_another_controllers_activity_is_analysed_by_the_same_rules(repo_copy, tiny_run):
-    activity = tiny_run / P2 / "activity"
-    shutil.copy2(activity / "musim.nc", activity / "nusim.nc")
-    try:
-        targets = [f"{P2}/tables/jpca_nusim.csv", f"{P2}/dynamics/ellipses_nusim.nc"]
-        result = snakemake(repo_copy, tiny_run, "-n", *targets)
-    finally:
-        (activity / "nusim.nc").unlink()
+    # ηµSim's simulation (a controller of musim.controllers) gets its own jPCA and ellipses
+    targets = [f"{P2}/tables/jpca_nusim.csv", f"{P2}/dynamics/ellipses_nusim.nc"]
+    result = snakemake(repo_copy, tiny_run, "-n", *targets)
     assert _planned_jobs(result) == {"jpca_musim": 1, "ellipses_musim": 1}

@@ -123,8 +123,9 @@ def test_musim_ablations_run_every_ablation_and_the_intact_run_is_the_simulation
                          dims={"rates": ("ablation", "condition", "time", "unit")})
     removed = config["musim"]["ablations"]["removed"]
     assert runs.ablation.values.tolist() == ["intact", *removed]
-    musim = read_artifact(p2 / "activity/musim.nc")
-    np.testing.assert_array_equal(runs.rates.sel(ablation="intact").values, musim.rates.values)
+    ablated = config["musim"]["ablations"]["controller"]  # its simulate_musim run is intact
+    intact = read_artifact(p2 / f"activity/{ablated}.nc")
+    np.testing.assert_array_equal(runs.rates.sel(ablation="intact").values, intact.rates.values)
     table = pd.read_csv(p2 / "tables/ablations.csv")
     mse = table[table.metric == "kinematic_mse"]
     assert sorted(set(zip(mse.ablation, mse.split))) == sorted(

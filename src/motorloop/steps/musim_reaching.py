@@ -214,7 +214,8 @@ def simulate_musim_reaching(inputs, outputs, params):
         ds = ds.assign_coords(round=[rnd for rnd, _ in runs])
     else:
         ds = runs[0][1]
-        ds.attrs["round"] = float(runs[0][0])
+        if np.isfinite(runs[0][0]):  # the cycling µSim is no round of the reaching run
+            ds.attrs["round"] = float(runs[0][0])
     ds.attrs.update(model=f"musim_{controller}", controller=controller, session="musim",
                     subject="model", task="reaching", recordings=params["session"])
     write_artifact(ds, outputs[0], attrs_for("simulate_musim_reaching", params, inputs))
@@ -235,10 +236,10 @@ def _read_controllers(inputs, recordings: xr.Dataset) -> tuple[list, xr.Dataset]
     controllers, grid = [], None
     for kind in ("reaching", "cycling", "random"):
         path = inputs[kind]
-        ds = read_artifact(path, dims=_SIMULATION, attrs=("round",))
+        ds = read_artifact(path, dims=_SIMULATION)
         grid = _on_activity_grid(ds, recordings, (path, inputs.recordings))
         _finite(ds["rates"].values, path, "rates")
-        controllers.append(Controller(kind, kind, float(ds.attrs["round"]), ds))
+        controllers.append(Controller(kind, kind, float(ds.attrs.get("round", np.nan)), ds))
     if "snapshots" in inputs.keys():  # noqa: SIM118  (a Namedlist: `in` looks at its values)
         path = inputs.snapshots
         snaps = read_artifact(path, dims={k: ("round", *v) for k, v in _SIMULATION.items()})
