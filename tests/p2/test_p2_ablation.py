@@ -27,7 +27,7 @@ VISION = ["hand_position", "hand_velocity", "target_position", "target_velocity"
 REMOVED = {"recurrent": ["recurrent"], "task": ["task"], "proprioception": PROPRIOCEPTION,
            "vision": VISION, "proprioception_vision": PROPRIOCEPTION + VISION}
 JPCA = {"n_pcs": 4, "windows_ms": [150, 620], "onset_ms": 0.0,
-        "subtract_cross_condition_mean": False}
+        "subtract_cross_condition_mean": False, "soft_norm_offset": 1.0}
 ABLATIONS = {"controller": "musim", "removed": REMOVED, "jpca": JPCA, "figure_speeds": [0, 2]}
 
 
@@ -185,6 +185,26 @@ def test_the_intact_run_is_simulate_musims_and_the_table_scores_every_run(traine
     assert len(jpca) == len(runs.ablation) * 2 and set(jpca.window_ms) == {150, 620}
     fitted = jpca[jpca.note.isna()]
     assert fitted.value.between(0, 1).all() and len(fitted) >= 2
+
+
+def test_the_intact_jpca_is_fig2s_pooled_jpca_of_the_same_controller(trained):
+    """Figs. 2 and 4 fit jPCA to the same normalised rates: the intact run's numbers are the
+    pooled fit that jpca_musim reports."""
+    from motorloop.tasks.cycling import speed_splits
+    from motorloop.tasks.cycling_dynamics import cycling_jpca
+
+    tmp, inputs = trained
+    table = pd.read_csv(_ablate(tmp, inputs).csv, keep_default_na=False, na_values=[""])
+    musim = read_artifact(tmp / "musim.nc")
+    fig2, _ = cycling_jpca({"musim": musim["rates"]}, SPEEDS,
+                           speed_splits(np.asarray(SPEEDS), TASK["train_speeds"]),
+                           onset=0.0, windows=[0.15], n_pcs=4, soft_norm_offset=1.0)
+    pooled = fig2[fig2.fit == "pooled"].set_index("window_ms")
+    intact = table[(table.ablation == "intact")].set_index(["metric", "window_ms"]).value
+    # the table's csv keeps 6 significant digits
+    assert intact["jpc_variance", 150] == pytest.approx(pooled.loc[150, "jpc1_variance"],
+                                                        rel=1e-5)
+    assert intact["r2_skew", 150] == pytest.approx(pooled.loc[150, "r2_skew"], rel=1e-5)
 
 
 def test_fig4_draws_from_the_ablations_and_repeats_exactly(trained):

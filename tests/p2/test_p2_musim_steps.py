@@ -145,31 +145,17 @@ def test_train_simulate_evaluate_write_the_stage_outputs_and_repeat_exactly(tmp_
     np.testing.assert_allclose(table.trained[:3], expected, rtol=1e-5)
 
 
-class _Killed(Exception):
-    pass
-
-
 def test_a_killed_training_resumes_from_its_checkpoint_and_ends_as_an_uninterrupted_one(
-        tmp_path, monkeypatch, caplog):
+        tmp_path, kill_sac_training, caplog):
     import torch
-
-    from motorloop.train import sac
 
     recordings = _recordings(tmp_path / "D_cycling.nc")
     whole = _train(tmp_path / "whole", recordings)
-    real_train = sac.train
-
-    def killed_in_round_2(*args, **kwargs):
-        def kill(r, record):
-            if r == 1:
-                raise _Killed
-        return real_train(*args, on_round=kill, **kwargs)
-
-    monkeypatch.setattr(sac, "train", killed_in_round_2)
-    with pytest.raises(_Killed):
+    kill_sac_training.at(1)
+    with pytest.raises(kill_sac_training.error):
         _train(tmp_path / "resumed", recordings)
     assert len(list((tmp_path / "resumed/resume").glob("musim-*.pt"))) == 1
-    monkeypatch.setattr(sac, "train", real_train)
+    kill_sac_training.off()
     with caplog.at_level("INFO", logger="motorloop"):
         resumed = _train(tmp_path / "resumed", recordings)
     assert "resumed from" in caplog.text and "at round 1" in caplog.text

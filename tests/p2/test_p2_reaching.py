@@ -276,26 +276,13 @@ def test_snapshots_are_the_policies_of_shorter_uninterrupted_runs(trained):
         assert _same(agent.policy.state_dict(), expected), n_rounds
 
 
-class _Killed(Exception):
-    pass
-
-
-def test_a_killed_reaching_training_resumes_with_its_snapshots(trained, tmp_path, monkeypatch):
-    from motorloop.train import sac
-
+def test_a_killed_reaching_training_resumes_with_its_snapshots(trained, tmp_path,
+                                                              kill_sac_training):
     recordings, whole = trained
-    real_train = sac.train
-
-    def killed_in_round_3(*args, **kwargs):
-        def kill(r, record):
-            if r == 2:
-                raise _Killed
-        return real_train(*args, on_round=kill, **kwargs)
-
-    monkeypatch.setattr(sac, "train", killed_in_round_3)
-    with pytest.raises(_Killed):  # after snapshots 1 and 2, in the last stage
+    kill_sac_training.at(2)
+    with pytest.raises(kill_sac_training.error):  # after snapshots 1 and 2, in the last stage
         _train(tmp_path / "resumed", recordings)
-    monkeypatch.setattr(sac, "train", real_train)
+    kill_sac_training.off()
     resumed = _train(tmp_path / "resumed", recordings)
     assert _same(_policy(whole.model), _policy(resumed.model))
     a, b = (torch.load(o.snapshots, weights_only=True) for o in (whole, resumed))

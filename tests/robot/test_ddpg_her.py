@@ -111,6 +111,16 @@ def test_folded_prior_mean_equals_the_ddpg_actor_on_the_goal_observation(env, go
     torch.testing.assert_close(torch.exp(prior.log_std), torch.full((4,), 0.2))
 
 
+def test_learning_leaves_no_logger_folder_in_the_temporary_directory(env, goal_env, tmp_path,
+                                                                     monkeypatch):
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    mean, std = observation_stats(env, 2, STEPS, seed=0)
+    make_ddpg(goal_env, DDPGHERSettings(**TINY), mean, std, seed=0).learn(STEPS)
+    assert list(tmp_path.glob("SB3-*")) == []
+
+
 def test_her_relabels_failed_episodes_with_reached_goals(env, goal_env):
     mean, std = observation_stats(env, 2, STEPS, seed=0)
     model = make_ddpg(goal_env, DDPGHERSettings(**TINY), mean, std, seed=1)

@@ -41,3 +41,18 @@ def test_another_controllers_activity_is_analysed_by_the_same_rules(repo_copy, t
     targets = [f"{P2}/tables/jpca_nusim.csv", f"{P2}/dynamics/ellipses_nusim.nc"]
     result = snakemake(repo_copy, tiny_run, "-n", *targets)
     assert _planned_jobs(result) == {"jpca_musim": 1, "ellipses_musim": 1}
+
+
+@pytest.mark.parametrize("change, message", [
+    ("{env: {delay_ms: -5}}",
+     "config musim.controllers.bad.env.delay_ms: -5 is less than the minimum of 0"),
+    ("{sac: {critic_input: future}}",
+     "config musim.controllers.bad.sac.critic_input: 'future' is not one of"),
+])
+def test_a_controller_the_schema_refuses_stops_the_run_naming_its_key(repo_copy, tmp_path,
+                                                                      change, message):
+    result = snakemake(repo_copy, tmp_path, "-n", "--config",
+                       f"musim={{controllers: {{bad: {change}}}}}", check=False)
+    assert result.returncode != 0
+    assert message in result.stdout + result.stderr
+    assert not (tmp_path / "results").exists()

@@ -1,8 +1,8 @@
 # Config validation, derived constants and input functions shared by every rule file.
-import copy
 import hashlib
 from pathlib import Path
 
+import jsonschema
 import yaml
 from snakemake.utils import validate
 
@@ -172,13 +172,18 @@ def musim_controller(name):
 
 def _check_musim_controllers():
     """Each controller's env and sac blocks must pass the schema that musim.env/sac pass."""
-    for name in MUSIM_CONTROLLERS:
-        settings = musim_controller(name)
-        trial = {**config, "musim": {**MUSIM, "env": settings["env"], "sac": settings["sac"]}}
-        try:
-            validate(copy.deepcopy(trial), schema="../schemas/config.schema.yaml")
-        except Exception as exc:
-            raise ValueError(f"config musim.controllers.{name}: {exc}") from None
+    schema = yaml.safe_load((Path(workflow.basedir) / "workflow/schemas/config.schema.yaml")
+                            .read_text())
+    blocks = schema["properties"]["musim"]["properties"]
+    for block in ("env", "sac"):
+        validator = jsonschema.Draft202012Validator({"$defs": schema["$defs"], **blocks[block]})
+        for name in MUSIM_CONTROLLERS:
+            error = jsonschema.exceptions.best_match(
+                validator.iter_errors(musim_controller(name)[block]))
+            if error is not None:
+                where = ".".join(map(str, error.absolute_path))
+                raise ValueError(f"config musim.controllers.{name}.{block}"
+                                 f"{'.' + where if where else ''}: {error.message}")
 
 
 _check_musim_controllers()

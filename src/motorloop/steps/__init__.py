@@ -3,7 +3,8 @@
 Every rule runs ``workflow/scripts/run_step.py``, which calls :func:`run_step` with Snakemake's
 ``snakemake`` object. :func:`run_step` sends the log to the rule's log file, looks the step up by
 rule name in :data:`STEPS` and turns a bad input into one line on stderr and a non-zero exit, so
-the user reads what to fix and Snakemake removes any output. Steps live in one module per stage.
+the user reads what to fix and Snakemake removes any output. Steps live in one module per stage,
+which lists them in its ``__all__`` (its other public functions are helpers, not steps).
 """
 
 from __future__ import annotations
@@ -26,13 +27,13 @@ STAGES: tuple[ModuleType, ...] = (data, neural, p1, musim, musim_openloop, musim
 
 
 def _steps() -> dict:
-    """Public functions of the stage modules, by name (= rule name)."""
+    """The steps each stage module lists in its ``__all__``, by name (= rule name)."""
     steps = {}
     for stage in STAGES:
-        for name, value in vars(stage).items():
-            if callable(value) and not name.startswith("_") and getattr(
-                    value, "__module__", None) == stage.__name__:
-                steps[name] = value
+        for name in stage.__all__:
+            if name in steps:
+                raise RuntimeError(f"step {name} is defined in two stage modules")
+            steps[name] = getattr(stage, name)
     return steps
 
 

@@ -10,6 +10,15 @@ import numpy as np
 from motorloop.io.artifacts import write_artifact
 from motorloop.steps._common import attrs_for, seed_for
 
+# the steps, one per rule
+__all__ = [
+    "ingest_betas",
+    "ingest_lift_kinematics",
+    "synthesize_betas",
+    "synthesize_lift_kinematics",
+    "synthesize_nwb",
+]
+
 log = logging.getLogger("motorloop")
 
 

@@ -22,6 +22,9 @@ from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
 
+# the steps, one per rule
+__all__ = ["compare_musim", "evaluate_musim", "simulate_musim", "train_musim"]
+
 log = logging.getLogger("motorloop")
 # One intra-op thread: the rules run with threads=1, and a fixed thread count keeps torch's
 # reductions in the same order, so the same seed gives the same controller.
@@ -177,18 +180,18 @@ def _recordings_for(env, scaled: xr.DataArray, conditions, path):
     return Recordings(rows, units=list(range(scaled.sizes["unit"])), source=str(path))
 
 
-def _check_pretrained(path, settings, meta: dict) -> None:
-    """A committed controller must have been trained with this run's settings."""
+def _check_pretrained(path, settings, meta: dict) -> dict:
+    """A committed controller, which must have been trained with this run's settings."""
     from dataclasses import asdict
 
-    from motorloop.train.sac import MODEL_FORMAT, load_checkpoint
+    from motorloop.train.sac import MODEL_FORMAT, load_checkpoint, saved_settings
 
     try:
         state = load_checkpoint(path, (MODEL_FORMAT,))
     except ValueError as exc:
         raise InputError(path, "format", str(exc)) from exc
     ignored = ("checkpoint_every", "log_every")
-    theirs, ours = state["settings"], asdict(settings)
+    theirs, ours = saved_settings(state), asdict(settings)
     for key in ours:
         if key not in ignored and theirs.get(key) != ours[key]:
             raise InputError(path, f"settings.{key}", f"trained with {theirs.get(key)!r}, this run "
@@ -199,6 +202,7 @@ def _check_pretrained(path, settings, meta: dict) -> None:
             raise InputError(path, f"meta.{key}", f"trained with {state['meta'].get(key)!r}, this "
                              f"run has {value!r}; train it here (musim.use_pretrained: false) or "
                              "use matching settings")
+    return state
 
 
 def train_musim(inputs, outputs, params):
@@ -212,7 +216,7 @@ def train_musim(inputs, outputs, params):
     """
     from motorloop.io.artifacts import sha256_of_params
     from motorloop.tasks.cycling import speed_splits
-    from motorloop.train.sac import MODEL_FORMAT, curves_dataset, load_checkpoint, save_model, train
+    from motorloop.train.sac import curves_dataset, save_model, train
 
     recordings = _recordings(inputs.recordings)
     speeds = _speeds(recordings, params["task"], inputs.recordings)
@@ -225,8 +229,7 @@ def train_musim(inputs, outputs, params):
             "speeds_hz": speeds.tolist(), "train_speeds": train_speeds, "env": dict(env),
             "nusim": params["nusim"]}
     if inputs.get("pretrained"):
-        _check_pretrained(inputs.pretrained, settings, meta)
-        state = load_checkpoint(inputs.pretrained, (MODEL_FORMAT,))
+        state = _check_pretrained(inputs.pretrained, settings, meta)
         shutil.copyfile(inputs.pretrained, outputs.model)
         curves = curves_dataset(state["curves"], state["meta"].get("curve_attrs", {}))
         log.info("%s: the committed controller %s (%d rounds)", params["controller"],

@@ -24,6 +24,8 @@ from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
 from motorloop.steps.musim import _activity, _recorded_env, _recordings, _speeds
 
+__all__ = ["ablate_musim", "plot_p2_fig4"]  # the steps, one per rule
+
 log = logging.getLogger("motorloop")
 torch.set_num_threads(1)  # as steps.musim: the same seed gives the same rollout
 
@@ -94,15 +96,18 @@ def _window_ms(settings: Mapping, width_ms: float) -> list[float]:
 def _jpca_fits(rates: xr.DataArray, settings: Mapping) -> dict:
     """(ablation, window ms) -> the jPCA of that run's activity over all speeds, or the reason
     it cannot be fitted (e.g. activity that settles at a fixed point spans fewer than n_pcs
-    dimensions)."""
+    dimensions). Each run's rates are soft-normalised over that run as Fig. 2's jPCA does
+    (``soft_norm_offset``), so the intact row is Fig. 2's pooled fit of the same controller."""
     from motorloop.compare import compare
+    from motorloop.tasks.cycling_dynamics import soft_normalised
 
     fits = {}
     for name in rates["ablation"].values:
+        run = soft_normalised(rates.sel(ablation=name), settings["soft_norm_offset"])
         for width in settings["windows_ms"]:
             try:
                 fits[str(name), float(width)] = compare(
-                    "jpca", rates.sel(ablation=name), n_pcs=settings["n_pcs"],
+                    "jpca", run, n_pcs=settings["n_pcs"],
                     epoch_ms=_window_ms(settings, width),
                     subtract_cross_condition_mean=settings["subtract_cross_condition_mean"])[0]
             except ValueError as exc:

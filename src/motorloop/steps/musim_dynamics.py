@@ -20,6 +20,8 @@ from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
 from motorloop.steps.musim import _finite, _on_activity_grid
 
+__all__ = ["ellipses_musim", "jpca_musim", "plot_p2_fig2"]  # the steps, one per rule
+
 log = logging.getLogger("motorloop")
 
 RECORDED = "recorded"

@@ -19,6 +19,8 @@ from motorloop.io.artifacts import read_artifact, write_artifact
 from motorloop.steps._common import attrs_for
 from motorloop.steps.musim import _finite, _regular_time, _speeds
 
+__all__ = ["train_openloop"]  # the steps, one per rule
+
 log = logging.getLogger("motorloop")
 # One intra-op thread: a fixed thread count keeps torch's reductions in the same order, so the
 # same seed gives the same network.

@@ -37,6 +37,14 @@ from motorloop.steps.musim import (
     _untrained_policy,
 )
 
+# the steps, one per rule
+__all__ = [
+    "evaluate_musim_reaching",
+    "plot_p2_fig5",
+    "simulate_musim_reaching",
+    "train_musim_reaching",
+]
+
 log = logging.getLogger("motorloop")
 torch.set_num_threads(1)  # as the cycling stage: one thread, the same seed gives the same run
 

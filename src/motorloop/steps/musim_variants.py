@@ -25,6 +25,8 @@ from motorloop.steps._common import attrs_for
 from motorloop.steps.musim import (_finite, _on_activity_grid, _predictors, _unit_recordings,
                                    nusim_targets)
 
+__all__ = ["analyse_delay", "compare_nusim", "plot_p2_fig3"]  # the steps, one per rule
+
 log = logging.getLogger("motorloop")
 
 _NEURAL = ("condition", "time", "unit")

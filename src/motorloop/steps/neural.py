@@ -10,6 +10,15 @@ from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import across_subject_means, attrs_for
 
+# the steps, one per rule
+__all__ = [
+    "compare_session_pairs",
+    "jpca_sessions",
+    "plot_pca_trajectories",
+    "preprocess_session",
+    "tabulate_monkey_alignment",
+]
+
 log = logging.getLogger("motorloop")
 
 

@@ -25,6 +25,24 @@ from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import across_subject_means, attrs_for, seed_for
 from motorloop.train.p1_variants import ModelSpec
 
+# the steps, one per rule
+__all__ = [
+    "compare_model_monkey",
+    "evaluate_behaviour",
+    "make_dr_table",
+    "make_family_table",
+    "make_reverse_table",
+    "make_table3",
+    "make_table4",
+    "plot_p1_fig3",
+    "plot_p1_fig4",
+    "plot_p1_fig5",
+    "plot_p1_fig6",
+    "plot_p1_fig7",
+    "simulate_activity",
+    "train_model",
+]
+
 log = logging.getLogger("motorloop")
 # One intra-op thread: the rules run with threads=1, and a fixed thread count keeps torch's
 # reductions in the same order, so the same seed gives the same model.

@@ -15,6 +15,20 @@ from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for, seed_for
 
+# the steps, one per rule
+__all__ = [
+    "compare_beta_distributions",
+    "compare_state_distributions",
+    "compute_lift_states",
+    "fit_error_distributions",
+    "ingest_beta_images",
+    "plot_p3_figure",
+    "relate_errors_to_betas",
+    "synthesize_beta_images",
+    "tabulate_p3_stats",
+    "transform_betas",
+]
+
 log = logging.getLogger("motorloop")
 
 

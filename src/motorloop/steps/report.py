@@ -16,6 +16,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+__all__ = ["summarise_benchmarks"]  # the steps, one per rule
+
 log = logging.getLogger("motorloop")
 
 # run_step's last log line: "<rule> finished in <seconds> s"

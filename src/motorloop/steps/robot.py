@@ -11,6 +11,9 @@ from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
 
+# the steps, one per rule
+__all__ = ["plot_fig8", "run_robot_adaptation", "tabulate_robot", "train_prior_policies"]
+
 log = logging.getLogger("motorloop")
 # One intra-op thread: the rules run with threads=1, and a fixed thread count keeps torch's
 # reductions in the same order, so the same seed gives the same figure data.

@@ -35,6 +35,7 @@ import numpy as np
 import torch
 from stable_baselines3 import DDPG, HerReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
@@ -389,7 +390,7 @@ def make_ddpg(goal_env: LiftGoalEnv, settings: DDPGHERSettings, obs_mean, obs_st
     -------
     stable_baselines3.DDPG
     """
-    return DDPG(
+    model = DDPG(
         "MultiInputPolicy", goal_env, learning_rate=settings.learning_rate,
         buffer_size=settings.buffer_size, learning_starts=settings.learning_starts,
         batch_size=settings.batch_size, tau=settings.tau, gamma=settings.gamma,
@@ -405,6 +406,10 @@ def make_ddpg(goal_env: LiftGoalEnv, settings: DDPGHERSettings, obs_mean, obs_st
                        "features_extractor_kwargs": {"obs_mean": np.asarray(obs_mean).tolist(),
                                                      "obs_std": np.asarray(obs_std).tolist()}},
         seed=seed, device="cpu", verbose=0)
+    # A logger with no outputs: SB3's default one makes an empty SB3-<time> folder in the
+    # system's temporary directory at every learn(), one per trained prior.
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
 
 
 def train_ddpg_her_prior(env: LiftEnv, settings: DDPGHERSettings, episode_steps: int,

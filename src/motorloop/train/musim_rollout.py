@@ -49,9 +49,10 @@ class Episode:
         The hand at reset.
     rates : ndarray (L, n_rnn) or None
         RNN activity at each step (recorded on request).
-    states : ndarray (L, n_obs) or None
-        The observation each step would have without the env's sensory delay (recorded on
-        request; equal to ``obs[:-1]`` without delay).
+    states : ndarray (L + 1, n_obs) or None
+        Beside each row of ``obs``, the observation the env would give without its sensory
+        delay (equal to ``obs`` without delay): what a critic that sees the present state reads
+        (``SACSettings.critic_input``) and what the delay experiment compares the RNN with.
     """
 
     obs: np.ndarray
@@ -133,7 +134,7 @@ def run_episodes(policy: MuSimPolicy, envs: Sequence, resets: Sequence[dict], *,
                 log["hand"].append(_hand(envs[i]))
                 log["target"].append(log["scored"][axes[i]])
                 log["rates"].append(rates[i].copy())
-                log["states"].append(info["state"])
+            log["states"].append(info["state"])
             log["scored"] = info["target"]
             log["obs"].append(o)
             new_obs[i] = o
@@ -150,7 +151,7 @@ def run_episodes(policy: MuSimPolicy, envs: Sequence, resets: Sequence[dict], *,
             hand=np.asarray(log["hand"]) if record else None,
             target=np.asarray(log["target"]) if record else None, hand_start=starts[i],
             rates=np.asarray(log["rates"], np.float32) if record else None,
-            states=np.asarray(log["states"][:-1], np.float32) if record else None))
+            states=np.asarray(log["states"], np.float32)))
     return episodes
 
 
@@ -203,7 +204,7 @@ def simulate(policy: MuSimPolicy, env, conditions: Sequence[int] | None = None, 
          "hand_start": (("condition", "axis"), np.stack([e.hand_start for e in episodes])),
          "excitation": (dims + ("muscle",), _padded([e.actions for e in episodes], width)),
          "rates": (dims + ("unit",), _padded([e.rates for e in episodes], width)),
-         "state": (dims + ("feature",), _padded([e.states for e in episodes], width)),
+         "state": (dims + ("feature",), _padded([e.states[:-1] for e in episodes], width)),
          "reward": (dims, _padded([e.rewards for e in episodes], width)),
          "distance": (dims, _padded([e.distance for e in episodes], width)),
          "steps": ("condition", np.array([e.length for e in episodes]))},

@@ -85,6 +85,7 @@ __all__ = [
     "policy_from_checkpoint",
     "save_checkpoint",
     "save_model",
+    "saved_settings",
     "soft_update",
     "temperature_loss",
     "train",
@@ -100,6 +101,7 @@ CURVES = ("env_steps", "updates", "episode_return", "kinematic_mse", "eval_mse",
           "loss_policy", "loss_temperature", "alpha", "entropy", "reg_weights", "reg_rates",
           "reg_dynamics", "loss_nusim", "wall_s")
 KEEP = ("last", "best")
+CRITIC_INPUTS = ("observation", "state")
 _UPDATE_KEYS = ("loss_critic", "loss_policy", "loss_temperature", "entropy", "reg_weights",
                 "reg_rates", "reg_dynamics", "loss_nusim")
 
@@ -153,6 +155,11 @@ class SACSettings:
         Critic kind (SPEC: two RNN layers; the reference code: feed-forward).
     critic_hidden : int
         Critic width (256).
+    critic_input : {"observation", "state"}
+        What the critics read beside the action: the policy's observation (the reference
+        code), or the present state, the observation without the env's sensory delay (the
+        same thing when there is no delay). The critic only trains the policy, which sees the
+        delayed observation either way.
     log_std_min, log_std_max : float
         Clamp of the policy's log-std (-20, 2).
     l2_weight, rate_weight, dynamics_weight : float
@@ -187,6 +194,7 @@ class SACSettings:
     n_rnn: int = 256
     critic: str = "rnn"
     critic_hidden: int = 256
+    critic_input: str = "observation"
     log_std_min: float = -20.0
     log_std_max: float = 2.0
     l2_weight: float = 0.001
@@ -234,6 +242,9 @@ class SACSettings:
             raise ValueError(f"sac.keep must be one of {KEEP}, got {self.keep!r}")
         if self.keep == "best" and not self.eval_every:
             raise ValueError("sac.keep: best needs evaluations (sac.eval_every >= 1)")
+        if self.critic_input not in CRITIC_INPUTS:
+            raise ValueError(f"sac.critic_input must be one of {CRITIC_INPUTS}, got "
+                             f"{self.critic_input!r}")
         if self.critic not in CRITIC_KINDS:
             raise ValueError(f"sac.critic must be one of {CRITIC_KINDS}, got {self.critic!r}")
         if not (_is_number(self.log_std_min) and _is_number(self.log_std_max)
@@ -266,6 +277,8 @@ class EpisodeBatch:
         ``mask`` is 1 on an episode's steps, 0 on padding; ``not_done`` is 0 at the last step of
         a terminated episode (no bootstrap) and on padding.
     conditions, lengths : Tensor (B,) int64
+    critic_obs : Tensor (B, T + 1, n_obs)
+        What the critics read: the episodes' states when the buffer keeps them, else ``obs``.
     """
 
     obs: torch.Tensor
@@ -275,6 +288,7 @@ class EpisodeBatch:
     not_done: torch.Tensor
     conditions: torch.Tensor
     lengths: torch.Tensor
+    critic_obs: torch.Tensor
 
 
 class EpisodeReplay:
@@ -284,12 +298,16 @@ class EpisodeReplay:
     ----------
     capacity : int
         Episodes kept; adding one more replaces the oldest.
+    keep_states : bool
+        Also keep each episode's undelayed states (``Episode.states``), which batches then give
+        the critics.
     """
 
-    def __init__(self, capacity: int):
+    def __init__(self, capacity: int, keep_states: bool = False):
         if not (_is_int(capacity) and capacity >= 1):
             raise ValueError(f"capacity must be an int >= 1, got {capacity!r}")
         self.capacity = int(capacity)
+        self.keep_states = bool(keep_states)
         self.episodes: list[Episode] = []
         self.position = 0  # slot the next episode is written to once the buffer is full
 
@@ -300,8 +318,14 @@ class EpisodeReplay:
         if episode.length < 1 or episode.obs.shape[0] != episode.length + 1:
             raise ValueError(f"an episode needs L >= 1 steps and L + 1 observations, got "
                              f"{episode.length} steps and {episode.obs.shape[0]} observations")
+        states = None
+        if self.keep_states:
+            if episode.states is None or episode.states.shape != episode.obs.shape:
+                raise ValueError("this buffer keeps states: an episode needs one beside each "
+                                 "observation")
+            states = episode.states
         stored = Episode(episode.obs, episode.actions, episode.rewards, bool(episode.terminated),
-                         int(episode.condition), episode.distance)
+                         int(episode.condition), episode.distance, states=states)
         if len(self.episodes) < self.capacity:
             self.episodes.append(stored)
         else:
@@ -315,32 +339,37 @@ class EpisodeReplay:
         chosen = [self.episodes[i] for i in rng.choice(len(self.episodes), n, replace=False)]
         return self.batch(chosen)
 
-    @staticmethod
-    def batch(episodes: Sequence[Episode]) -> EpisodeBatch:
+    def batch(self, episodes: Sequence[Episode]) -> EpisodeBatch:
         """Pad ``episodes`` into one :class:`EpisodeBatch` (in the given order)."""
         b, t = len(episodes), max(e.length for e in episodes)
         n_obs, n_act = episodes[0].obs.shape[1], episodes[0].actions.shape[1]
         obs = np.zeros((b, t + 1, n_obs), np.float32)
+        states = np.zeros_like(obs) if self.keep_states else None
         actions = np.zeros((b, t, n_act), np.float32)
         rewards, mask, not_done = (np.zeros((b, t), np.float32) for _ in range(3))
         for k, e in enumerate(episodes):
             n = e.length
             obs[k, : n + 1], actions[k, :n], rewards[k, :n] = e.obs, e.actions, e.rewards
+            if states is not None:
+                states[k, : n + 1] = e.states
             mask[k, :n] = 1.0
             not_done[k, :n] = 1.0
             if e.terminated:
                 not_done[k, n - 1] = 0.0
         f = torch.from_numpy
-        return EpisodeBatch(f(obs), f(actions), f(rewards), f(mask), f(not_done),
+        obs = f(obs)
+        return EpisodeBatch(obs, f(actions), f(rewards), f(mask), f(not_done),
                             torch.tensor([e.condition for e in episodes]),
-                            torch.tensor([e.length for e in episodes]))
+                            torch.tensor([e.length for e in episodes]),
+                            obs if states is None else f(states))
 
     def state_dict(self) -> dict:
         """Tensors only (loadable with ``weights_only=True``), episodes in slot order."""
         eps = self.episodes
         cat = (lambda xs: torch.from_numpy(np.concatenate(xs))) if eps else \
             (lambda xs: torch.zeros(0))
-        return {"capacity": self.capacity, "position": self.position,
+        states = {"states": cat([e.states for e in eps])} if self.keep_states else {}
+        return {"capacity": self.capacity, "position": self.position, **states,
                 "obs": cat([e.obs for e in eps]), "actions": cat([e.actions for e in eps]),
                 "rewards": cat([e.rewards for e in eps]),
                 "distance": cat([e.distance for e in eps]),
@@ -352,6 +381,9 @@ class EpisodeReplay:
         if int(state["capacity"]) != self.capacity:
             raise ValueError(f"the saved buffer holds {int(state['capacity'])} episodes, this "
                              f"one {self.capacity}")
+        if ("states" in state) != self.keep_states:
+            raise ValueError(f"the saved buffer {'keeps' if 'states' in state else 'lacks'} "
+                             f"states, this one {'keeps' if self.keep_states else 'lacks'} them")
         lengths = state["lengths"].tolist()
         steps = np.cumsum([0] + lengths)
         obs_at = steps + np.arange(len(lengths) + 1)  # each episode has one observation more
@@ -360,7 +392,9 @@ class EpisodeReplay:
                     state["actions"][steps[k]: steps[k + 1]].numpy(),
                     state["rewards"][steps[k]: steps[k + 1]].numpy(),
                     bool(state["terminated"][k]), int(state["conditions"][k]),
-                    state["distance"][steps[k]: steps[k + 1]].numpy())
+                    state["distance"][steps[k]: steps[k + 1]].numpy(),
+                    states=state["states"][obs_at[k]: obs_at[k + 1]].numpy()
+                    if self.keep_states else None)
             for k in range(len(lengths))]
         self.position = int(state["position"])
 
@@ -548,11 +582,11 @@ class SACAgent:
         action, log_prob = self.policy.sample(out, generator)  # steps 0 .. T
 
         with torch.no_grad():
-            q1, q2 = self.critic_target.q(self.critic_target.context(batch.obs, batch.actions),
-                                          action)
+            q1, q2 = self.critic_target.q(
+                self.critic_target.context(batch.critic_obs, batch.actions), action)
             soft_value = torch.minimum(q1, q2) - alpha * log_prob
             target = batch.rewards + s.gamma * batch.not_done * soft_value[:, 1:]
-        context = self.critic.context(batch.obs, batch.actions)
+        context = self.critic.context(batch.critic_obs, batch.actions)
         q1, q2 = self.critic.q(context, batch.actions)
         critic_loss = _masked_mean((q1 - target).square(), mask) + \
             _masked_mean((q2 - target).square(), mask)
@@ -678,8 +712,13 @@ def policy_from_checkpoint(path) -> MuSimPolicy:
     return policy
 
 
+def saved_settings(state: dict) -> dict:
+    """A file's SAC settings, each setting it predates at its default (which it ran with)."""
+    return asdict(SACSettings(**state["settings"]))
+
+
 def _check_resumable(path, state: dict, agent: SACAgent) -> None:
-    saved, now = state["settings"], asdict(agent.settings)
+    saved, now = saved_settings(state), asdict(agent.settings)
     differ = sorted(k for k in now if k not in _RESUMABLE and saved.get(k) != now[k])
     if differ:
         changes = ", ".join(f"{k}: {saved.get(k)!r} -> {now[k]!r}" for k in differ)
@@ -771,7 +810,7 @@ def train(make_env: Callable[[], object], settings: SACSettings, *,
     if recordings is not None:
         values, has = recordings.tensors(env, s.n_rnn)
         agent.recordings = (values, has, torch.tensor([int(u) for u in recordings.units]))
-    buffer = EpisodeReplay(s.buffer_episodes)
+    buffer = EpisodeReplay(s.buffer_episodes, keep_states=s.critic_input == "state")
     curves = {k: [] for k in CURVES}
     start, best = 0, None
     if checkpoint is not None and Path(checkpoint).is_file():
