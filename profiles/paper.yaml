@@ -60,9 +60,12 @@ musim:
   sac: {n_rounds: 5000, batch_episodes: 8, tau: 0.005, lr: 3.0e-4, init_temperature: 1.0,
         critic: rnn, critic_hidden: 256}
   use_pretrained: false       # the committed controllers are default-profile ones
-  # the delay experiment with the paper's settings above (no early termination)
+  # the delay experiment with the paper's settings above (no early termination), trained as the
+  # paper trains µSim: the delay from the first round, the critics reading the observation
   controllers:
-    musim_delay: {env: {delay_ms: 60.0, terminate_distance: null}}
+    musim_delay:
+      env: {delay_ms: 60.0, terminate_distance: null}
+      sac: {n_rounds: 5000, critic_input: observation, delay_ramp_start: null}
   # §3.15 (the defaults already): jPCA on the top 4 PCs, from onset to 150 and to 620 ms after it
   jpca: {n_pcs: 4, windows_ms: [150, 620], min_pc_variance: 0.9}
   # openloop (the open-loop RNN baseline, §2.2): the paper gives no size or training settings

@@ -756,6 +756,8 @@ properties:
           n_rnn: {type: integer, minimum: 1, default: 256, description: policy RNN width, the model of motor cortex (paper 256)}
           critic_hidden: {type: integer, minimum: 1, default: 256, description: critic width (paper 256)}
           critic_input: {type: string, enum: [observation, state], default: observation, description: "what the critics read beside the action: the policy's (delayed) observation (reference code) or the present, undelayed state"}
+          delay_ramp_start: {type: [integer, "null"], minimum: 0, default: null, description: "curriculum: the training envs run without delay before this round, then gain one control step of delay every delay_ramp_rounds rounds up to musim.env.delay_ms; null: the full delay from the start"}
+          delay_ramp_rounds: {type: integer, minimum: 1, default: 1, description: rounds per added control step of delay (delay_ramp_start)}
           l2_weight: {type: number, minimum: 0, default: 0.001, description: "L2 on input/output weights (paper alpha 0.001)"}
           rate_weight: {type: number, minimum: 0, default: 0.01, description: firing-rate penalty (paper beta 0.01)}
           dynamics_weight: {type: number, minimum: 0, default: 0.1, description: simple-dynamics term (paper zeta 0.1)}

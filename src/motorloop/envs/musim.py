@@ -213,7 +213,9 @@ class MuSimEnv(gym.Env):
         self._reward = reward_function(cfg.reward, cfg.w_d, cfg.reward_base, cfg.reward_scale)
         self._episodes = self._episode_tables()
         self._start_qpos = self._start_poses(kinematics_source, kinematics_field)
-        self.delay_steps = delay_steps(cfg.delay_ms, self.control_dt * 1000.0)
+        # the configured delay sizes the observation ring; set_delay_steps may shorten it
+        self.max_delay_steps = delay_steps(cfg.delay_ms, self.control_dt * 1000.0)
+        self.delay_steps = self.max_delay_steps
         self._setup_observation()
         self._condition, self._t, self._steps = 0, 0, 0
         self._set_target(0)
@@ -324,7 +326,7 @@ class MuSimEnv(gym.Env):
         size = self._observer.size
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (size,), np.float32)
         # Ring buffer of the last delay + 1 observations: the delayed one is read, not recomputed.
-        self._ring = np.zeros((self.delay_steps + 1, size), np.float32)
+        self._ring = np.zeros((self.max_delay_steps + 1, size), np.float32)
         self._hand = self.data.site_xpos[self.hand_site]  # a view MuJoCo updates in place
         self._mocap = self.data.mocap_pos[self._target_mocap]
 
@@ -347,6 +349,14 @@ class MuSimEnv(gym.Env):
         self._observer.target[:] = pos[index]
         self._observer.target_vel[:] = vel[index]
         self._mocap[:] = pos[index]
+
+    def set_delay_steps(self, steps: int) -> None:
+        """Delay the observation by ``steps`` control steps from the next step on, at most the
+        configured delay (a training curriculum ramps the delay up to it)."""
+        if not (isinstance(steps, (int, np.integer)) and 0 <= steps <= self.max_delay_steps):
+            raise ValueError(f"delay steps must be an int in [0, {self.max_delay_steps}] (the "
+                             f"configured delay_ms), got {steps!r}")
+        self.delay_steps = int(steps)
 
     def _observe(self) -> np.ndarray:
         """Record this step's observation; return the one from ``delay_steps`` steps earlier."""

@@ -160,6 +160,12 @@ class SACSettings:
         code), or the present state, the observation without the env's sensory delay (the
         same thing when there is no delay). The critic only trains the policy, which sees the
         delayed observation either way.
+    delay_ramp_start : int or None
+        A curriculum for a delayed env: the training envs run without delay before this round,
+        then one control step more every ``delay_ramp_rounds`` rounds up to their configured
+        delay (the evaluation env always has it). None: the full delay from the first round.
+    delay_ramp_rounds : int
+        Rounds per added step of delay.
     log_std_min, log_std_max : float
         Clamp of the policy's log-std (-20, 2).
     l2_weight, rate_weight, dynamics_weight : float
@@ -195,6 +201,8 @@ class SACSettings:
     critic: str = "rnn"
     critic_hidden: int = 256
     critic_input: str = "observation"
+    delay_ramp_start: int | None = None
+    delay_ramp_rounds: int = 1
     log_std_min: float = -20.0
     log_std_max: float = 2.0
     l2_weight: float = 0.001
@@ -212,9 +220,13 @@ class SACSettings:
             if not (_is_int(getattr(self, name)) and getattr(self, name) >= 0):
                 raise ValueError(f"sac.{name} must be an int >= 0, got {getattr(self, name)!r}")
         for name in ("n_envs", "updates_per_round", "batch_episodes", "buffer_episodes", "n_ff",
-                     "n_rnn", "critic_hidden", "checkpoint_every", "log_every"):
+                     "n_rnn", "critic_hidden", "checkpoint_every", "log_every",
+                     "delay_ramp_rounds"):
             if not (_is_int(getattr(self, name)) and getattr(self, name) >= 1):
                 raise ValueError(f"sac.{name} must be an int >= 1, got {getattr(self, name)!r}")
+        ramp = self.delay_ramp_start
+        if ramp is not None and not (_is_int(ramp) and ramp >= 0):
+            raise ValueError(f"sac.delay_ramp_start must be an int >= 0 or None, got {ramp!r}")
         start = self.start_episodes
         if start is not None and not (_is_int(start) and start >= self.batch_episodes):
             raise ValueError(f"sac.start_episodes must be an int >= batch_episodes "
@@ -260,6 +272,16 @@ class SACSettings:
     @property
     def first_update_episodes(self) -> int:
         return self.batch_episodes if self.start_episodes is None else self.start_episodes
+
+    def delay_steps_at(self, round_index: int, full: int) -> int:
+        """Control steps of delay of the training envs in round ``round_index`` (0-based) when
+        their configured delay is ``full`` steps (``delay_ramp_start``)."""
+        start = self.delay_ramp_start
+        if start is None:
+            return full
+        if round_index < start:
+            return 0
+        return min(full, (round_index - start) // self.delay_ramp_rounds + 1)
 
 
 # --- replay ----------------------------------------------------------------------------------
@@ -826,6 +848,8 @@ def train(make_env: Callable[[], object], settings: SACSettings, *,
     elapsed = curves["wall_s"][-1] if start else 0.0
     for r in range(start, s.n_rounds):
         t0 = time.perf_counter()
+        for e in envs:
+            e.set_delay_steps(s.delay_steps_at(r, e.max_delay_steps))
         rng, gen = _streams(s.seed, 0, r)
         resets = [{"seed": int(x)} for x in rng.integers(0, 2**31 - 1, size=s.n_envs)]
         episodes = run_episodes(agent.policy, envs, resets, generator=gen)
