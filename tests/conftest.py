@@ -32,3 +32,12 @@ def co_nwb(co_session, tmp_path_factory):
     from motorloop.synth.nwb import write_session_nwb
 
     return write_session_nwb(co_session, tmp_path_factory.mktemp("nwb") / "C_co_1.nwb", seed=7)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def one_torch_thread():
+    """Torch on one thread, as every rule runs it (``run_step`` gives it the rule's threads, 1):
+    a fixed count keeps its reductions in one order, so tests and workflow outputs agree."""
+    import torch
+
+    torch.set_num_threads(1)

@@ -64,6 +64,18 @@ def test_content_equality_ignores_the_creation_time_only(tmp_path):
     assert content_equal(read_artifact(a), read_artifact(c), atol=1e-6)
 
 
+def test_content_equality_takes_nan_attributes_as_equal_and_compares_array_attributes():
+    ds = xr.Dataset({"x": ("t", [1.0, 2.0])}, attrs={"round": np.nan, "low": np.array([1, 2])})
+    assert content_equal(ds, ds.copy(deep=True))
+    other = ds.copy(deep=True)
+    other.attrs["low"] = np.array([1, 3])
+    assert not content_equal(ds, other)
+    other.attrs.update(low=np.array([1, 2]), round=3.0)
+    assert not content_equal(ds, other)
+    other.attrs["round"] = "nan"  # a string is not a number
+    assert not content_equal(ds, other)
+
+
 def test_inputs_hash_follows_content_not_creation_time_or_timings(tmp_path):
     timed = _rates().assign(wall_s=("time", [0.1, 0.2, 0.3]))
     a = write_artifact(timed, tmp_path / "a.nc", provenance("r") | {"created_utc": "t1"})

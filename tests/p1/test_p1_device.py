@@ -91,6 +91,7 @@ def test_a_cuda_index_the_machine_does_not_have_is_one_config_error(monkeypatch)
 def test_the_rules_exit_non_zero_and_write_nothing_when_cuda_is_missing(rule, tmp_path,
                                                                          monkeypatch, capsys):
     _no_cuda(monkeypatch)
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)  # run_step sets the rule's threads
     params = _train_params(_p1(), "sr_dense", 1) | {"device": "cuda"}
     out = tmp_path / "out"
     outputs = Namedlist(fromdict={"model": str(out / "m.pt"), "curves": str(out / "m.nc")})

@@ -99,6 +99,22 @@ def test_delayed_observation_is_exactly_the_one_delta_steps_earlier():
         np.testing.assert_array_equal(delayed[t], now[max(0, t - 6)])
 
 
+def test_a_shortened_delay_reads_that_many_steps_back_and_stays_within_the_configured_one():
+    actions = np.random.default_rng(2).uniform(0, 1, (15, 6)).astype(np.float32)
+    now = _rollout(MuSimEnv(circles()), actions)
+    env = MuSimEnv(circles(), delay_ms=60.0)
+    env.set_delay_steps(2)
+    shortened = _rollout(env, actions)
+    for t in range(len(actions) + 1):
+        np.testing.assert_array_equal(shortened[t], now[max(0, t - 2)])
+    env.set_delay_steps(6)
+    np.testing.assert_array_equal(np.stack(_rollout(env, actions)),
+                                  np.stack(_rollout(MuSimEnv(circles(), delay_ms=60.0), actions)))
+    for bad in (7, -1, 2.0):
+        with pytest.raises(ValueError, match=r"delay steps must be an int in \[0, 6\]"):
+            env.set_delay_steps(bad)
+
+
 def test_info_state_is_the_undelayed_observation():
     actions = np.random.default_rng(1).uniform(0, 1, (12, 6)).astype(np.float32)
     now = _rollout(MuSimEnv(circles()), actions)

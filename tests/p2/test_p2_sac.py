@@ -27,6 +27,7 @@ from motorloop.train.sac import (
     nusim_loss,
     policy_from_checkpoint,
     save_model,
+    saved_settings,
     soft_update,
     temperature_loss,
     train,
@@ -243,6 +244,32 @@ def test_replay_state_round_trip_restores_episodes_in_slot_order():
     assert torch.equal(buffer.sample(3, rng1).obs, restored.sample(3, rng2).obs)
 
 
+def test_a_buffer_that_keeps_states_gives_them_to_the_critics_and_round_trips_them():
+    buffer = EpisodeReplay(4, keep_states=True)
+    episodes = []
+    for k in range(5):
+        e = _episode(k, 2 + k % 2)
+        e.states = e.obs + 0.5  # stands in for the undelayed observations
+        buffer.add(e)
+        episodes.append(e)
+    batch = buffer.sample(3, np.random.default_rng(2))
+    for row in range(3):
+        k, n = int(batch.obs[row, 0, 0]) // 1000, int(batch.lengths[row])
+        np.testing.assert_array_equal(batch.critic_obs[row, : n + 1], episodes[k].states)
+    restored = EpisodeReplay(4, keep_states=True)
+    restored.load_state_dict(buffer.state_dict())
+    for a, b in zip(buffer.episodes, restored.episodes):
+        np.testing.assert_array_equal(a.states, b.states)
+    plain = EpisodeReplay(4)
+    plain.add(episodes[0])
+    unkept = plain.batch(plain.episodes)
+    assert unkept.critic_obs is unkept.obs
+    with pytest.raises(ValueError, match="keeps states"):
+        plain.load_state_dict(buffer.state_dict())
+    with pytest.raises(ValueError, match="needs one beside each observation"):
+        EpisodeReplay(2, keep_states=True).add(_episode(0, 2))
+
+
 # --- episodes in the environment ----------------------------------------------------------------
 
 @pytest.fixture(scope="module")
@@ -391,11 +418,11 @@ def test_bad_settings_are_value_errors_and_unknown_keys_input_errors():
         SACSettings.from_mapping({"batch": 3})
 
 
-def _make_elbow_env():
+def _make_elbow_env(delay_ms=0.0):
     theta = np.linspace(1.0, 1.3, 21)
     arc = 0.3 * np.stack([np.cos(theta), np.sin(theta)], -1)
     return MuSimEnv(arc, model="elbow2", kinematics_units="m",
-                    centre=(arc.min(0) + arc.max(0)) / 2, reward="musim")
+                    centre=(arc.min(0) + arc.max(0)) / 2, reward="musim", delay_ms=delay_ms)
 
 
 def test_resumed_run_equals_the_uninterrupted_run(tmp_path):
@@ -452,6 +479,61 @@ def test_a_model_file_holds_the_kept_policy_only(tmp_path):
         assert torch.equal(a, b)
     with pytest.raises(ValueError, match="not a µSim SAC file"):  # not resumable
         train(_make_elbow_env, SACSettings(**{**TINY, "n_rounds": 3}), checkpoint=tmp_path / "m.pt")
+
+
+def test_the_delay_ramp_adds_one_step_every_delay_ramp_rounds_from_its_start():
+    ramp = SACSettings(delay_ramp_start=3, delay_ramp_rounds=2)
+    assert [ramp.delay_steps_at(r, 4) for r in range(13)] == [0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 4, 4]
+    assert [SACSettings().delay_steps_at(r, 4) for r in (0, 7)] == [4, 4]
+    with pytest.raises(ValueError, match="sac.delay_ramp_start"):
+        SACSettings(delay_ramp_start=-1)
+    with pytest.raises(ValueError, match="sac.delay_ramp_rounds"):
+        SACSettings(delay_ramp_rounds=0)
+
+
+def _delayed_elbow_env():
+    return _make_elbow_env(delay_ms=30.0)
+
+
+def test_training_envs_follow_the_ramp_and_the_evaluation_env_keeps_the_full_delay():
+    made, seen = [], []
+
+    def make_env():
+        made.append(_delayed_elbow_env())
+        return made[-1]
+
+    evaluation = _delayed_elbow_env()
+    settings = SACSettings(**{**TINY, "n_rounds": 6, "delay_ramp_start": 2,
+                              "delay_ramp_rounds": 1, "eval_every": 1})
+    train(make_env, settings, eval_env=evaluation,
+          on_round=lambda r, record: seen.append([e.delay_steps for e in made]))
+    assert seen == [[0, 0], [0, 0], [1, 1], [2, 2], [3, 3], [3, 3]]
+    assert evaluation.delay_steps == 3
+
+
+def test_a_critic_of_the_state_trains_as_one_of_the_observation_without_delay_and_not_with_it():
+    def run(make_env, critic_input):
+        agent, curves = train(make_env, SACSettings(**{**TINY, "n_rounds": 3,
+                                                       "critic_input": critic_input}))
+        return agent, curves["loss_critic"].values
+
+    (a, loss_a), (b, loss_b) = run(_make_elbow_env, "observation"), run(_make_elbow_env, "state")
+    np.testing.assert_array_equal(loss_a, loss_b)
+    assert all(torch.equal(x, y) for x, y in zip(a.critic.parameters(), b.critic.parameters()))
+    (_, delayed_a), (_, delayed_b) = (run(_delayed_elbow_env, c) for c in ("observation", "state"))
+    assert not np.array_equal(delayed_a[np.isfinite(delayed_a)], delayed_b[np.isfinite(delayed_b)])
+
+
+def test_a_file_written_before_a_setting_existed_reads_it_at_its_default(tmp_path):
+    path = tmp_path / "sac.pt"
+    train(_make_elbow_env, SACSettings(**{**TINY, "n_rounds": 1}), checkpoint=path)
+    state = torch.load(path, weights_only=True)
+    for key in ("critic_input", "delay_ramp_start", "delay_ramp_rounds"):
+        del state["settings"][key]
+    torch.save(state, path)
+    assert saved_settings(load_checkpoint(path))["critic_input"] == "observation"
+    resumed, _ = train(_make_elbow_env, SACSettings(**{**TINY, "n_rounds": 2}), checkpoint=path)
+    assert int(resumed.settings.n_rounds) == 2
 
 
 def test_resume_with_other_settings_is_refused(tmp_path):

@@ -215,6 +215,18 @@ def read_artifact(
     return ds
 
 
+def _same_attrs(a: dict, b: dict) -> bool:
+    """Attributes equal key by key; a NaN equals a NaN (an unset number, e.g. no round)."""
+    if a.keys() != b.keys():
+        return False
+    for key in a:
+        x, y = np.asarray(a[key]), np.asarray(b[key])
+        numeric = np.issubdtype(x.dtype, np.number) and np.issubdtype(y.dtype, np.number)
+        if x.shape != y.shape or not np.array_equal(x, y, equal_nan=numeric):
+            return False
+    return True
+
+
 def content_equal(a: xr.Dataset, b: xr.Dataset, rtol: float = 0.0, atol: float = 0.0) -> bool:
     """Whether two artifacts are equal in content, ignoring volatile attributes.
 
@@ -225,11 +237,11 @@ def content_equal(a: xr.Dataset, b: xr.Dataset, rtol: float = 0.0, atol: float =
     a2, b2 = a.copy(), b.copy()
     a2.attrs.update(strip)
     b2.attrs.update(strip)
-    if a2.attrs != b2.attrs or set(a2.variables) != set(b2.variables):
+    if not _same_attrs(a2.attrs, b2.attrs) or set(a2.variables) != set(b2.variables):
         return False
     for name in a2.variables:
         va, vb = a2[name], b2[name]
-        if va.dims != vb.dims or va.attrs != vb.attrs:
+        if va.dims != vb.dims or not _same_attrs(va.attrs, vb.attrs):
             return False
         if np.issubdtype(va.dtype, np.number) and (rtol or atol):
             if not np.allclose(va.values, vb.values, rtol=rtol, atol=atol, equal_nan=True):

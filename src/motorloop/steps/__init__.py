@@ -10,6 +10,7 @@ which lists them in its ``__all__`` (its other public functions are helpers, not
 from __future__ import annotations
 
 import logging
+import os
 import sys
 import time
 from types import ModuleType
@@ -49,6 +50,11 @@ def run_step(smk) -> None:
     )
     step = STEPS[smk.rule]
     start = time.perf_counter()
+    # torch, imported by the steps that need it, starts its pool with the rule's threads; a fixed
+    # count also keeps its reductions in one order, so the same seed gives the same network
+    os.environ["OMP_NUM_THREADS"] = str(smk.threads)
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(smk.threads)
     try:
         # BLAS may use only the rule's threads: oversubscribed cores slow SVDs down 30-50x
         with threadpool_limits(limits=smk.threads):

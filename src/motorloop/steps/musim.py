@@ -15,7 +15,6 @@ import shutil
 from pathlib import Path
 
 import numpy as np
-import torch
 import xarray as xr
 
 from motorloop.errors import InputError
@@ -26,9 +25,6 @@ from motorloop.steps._common import attrs_for
 __all__ = ["compare_musim", "evaluate_musim", "simulate_musim", "train_musim"]
 
 log = logging.getLogger("motorloop")
-# One intra-op thread: the rules run with threads=1, and a fixed thread count keeps torch's
-# reductions in the same order, so the same seed gives the same controller.
-torch.set_num_threads(1)
 
 _KINEMATICS = "hand_pos"
 _OPENLOOP = "openloop"        # the open-loop RNN's model name in the neural-fit table

@@ -16,7 +16,6 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
-import torch
 import xarray as xr
 
 from motorloop.errors import InputError
@@ -27,7 +26,6 @@ from motorloop.steps.musim import _activity, _recorded_env, _recordings, _speeds
 __all__ = ["ablate_musim", "plot_p2_fig4"]  # the steps, one per rule
 
 log = logging.getLogger("motorloop")
-torch.set_num_threads(1)  # as steps.musim: the same seed gives the same rollout
 
 INTACT = "intact"
 RECURRENT = "recurrent"  # the part of an ablation that is the RNN's W_hh, not a channel

@@ -11,7 +11,6 @@ from __future__ import annotations
 import logging
 
 import numpy as np
-import torch
 import xarray as xr
 
 from motorloop.errors import InputError
@@ -22,9 +21,6 @@ from motorloop.steps.musim import _finite, _regular_time, _speeds
 __all__ = ["train_openloop"]  # the steps, one per rule
 
 log = logging.getLogger("motorloop")
-# One intra-op thread: a fixed thread count keeps torch's reductions in the same order, so the
-# same seed gives the same network.
-torch.set_num_threads(1)
 
 _EMG = "emg"
 

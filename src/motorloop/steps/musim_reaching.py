@@ -19,7 +19,6 @@ import os
 from pathlib import Path
 
 import numpy as np
-import torch
 import xarray as xr
 
 from motorloop.errors import InputError
@@ -46,7 +45,6 @@ __all__ = [
 ]
 
 log = logging.getLogger("motorloop")
-torch.set_num_threads(1)  # as the cycling stage: one thread, the same seed gives the same run
 
 SNAPSHOTS_FORMAT = "motorloop-musim-snapshots-1"
 _NEURAL = ("condition", "time", "unit")
@@ -86,6 +84,8 @@ def _saved_snapshots(resume: Path) -> dict:
 
 def _write_snapshots(path, snapshots: dict, curves: xr.Dataset) -> None:
     """Policy weights at each snapshot round, with that round's deterministic MSE (atomic)."""
+    import torch
+
     path = Path(path)
     rounds = sorted(snapshots)
     eval_mse = [float(curves["eval_mse"].values[r - 1]) for r in rounds]
@@ -158,6 +158,8 @@ def _trained_policy(path):
 
 def _snapshot_policies(model, path) -> list:
     """(round, policy) of every snapshot: the trained policy's networks with its weights."""
+    import torch
+
     base = _trained_policy(model)
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)

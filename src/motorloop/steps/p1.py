@@ -16,10 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import torch
 import xarray as xr
 
-from motorloop.device import resolve_device
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import across_subject_means, attrs_for, seed_for
@@ -44,9 +42,6 @@ __all__ = [
 ]
 
 log = logging.getLogger("motorloop")
-# One intra-op thread: the rules run with threads=1, and a fixed thread count keeps torch's
-# reductions in the same order, so the same seed gives the same model.
-torch.set_num_threads(1)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -224,6 +219,9 @@ def train_model(inputs, outputs, params):
     parameters: a killed job resumes from it when rerun with the same settings (Snakemake
     removes the incomplete output, not this file), and a changed setting starts afresh.
     """
+    import torch
+
+    from motorloop.device import resolve_device
     from motorloop.train.supervised import LossOptions, LossWeights, TrainOptions, train
 
     device = resolve_device(params["device"])
@@ -311,6 +309,7 @@ def evaluate_behaviour(inputs, outputs, params):
 
     The trials have the training timing (``p1.tasks.timing``), so the endpoint error is the
     distance during the hold the model was trained for."""
+    from motorloop.device import resolve_device
     from motorloop.train.evaluate import behaviour
     from motorloop.train.p1_variants import behaviour_test_sets
 
@@ -340,6 +339,7 @@ def simulate_activity(inputs, outputs, params):
     sequences aligned to the first target's onset and cropped to the shortest, as the recorded
     RTT trials are.
     """
+    from motorloop.device import resolve_device
     from motorloop.train.evaluate import activity, check_activity
 
     device = resolve_device(params["device"])

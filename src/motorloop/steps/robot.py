@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import logging
 
-import torch
 import xarray as xr
 
 from motorloop.errors import InputError
@@ -15,9 +14,6 @@ from motorloop.steps._common import attrs_for
 __all__ = ["plot_fig8", "run_robot_adaptation", "tabulate_robot", "train_prior_policies"]
 
 log = logging.getLogger("motorloop")
-# One intra-op thread: the rules run with threads=1, and a fixed thread count keeps torch's
-# reductions in the same order, so the same seed gives the same figure data.
-torch.set_num_threads(1)
 
 
 def _env(env_params, com_offset=0.0):
@@ -60,6 +56,8 @@ _PRIOR_METHODS = {"behaviour_cloning": _clone_priors, "ddpg_her": _ddpg_her_prio
 def train_prior_policies(inputs, outputs, params):
     """Train the centred and the off-centre prior policy (behaviour cloning or DDPG + HER, as
     ``robot.priors.method`` says); report their lift success rates."""
+    import torch
+
     torch.manual_seed(params["seed"])
     env_params, p = params["env"], params["priors"]
     if p["method"] not in _PRIOR_METHODS:
@@ -76,6 +74,8 @@ def train_prior_policies(inputs, outputs, params):
 
 def run_robot_adaptation(inputs, outputs, params):
     """Train the dynamics model with the centred COM, switch it, compare the three updates."""
+    import torch
+
     from motorloop.train.adaptation import run_adaptation
     from motorloop.train.prior_policy import GaussianPolicy
 
