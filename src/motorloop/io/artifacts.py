@@ -219,8 +219,8 @@ def _same_attrs(a: dict, b: dict) -> bool:
     """Attributes equal key by key; a NaN equals a NaN (an unset number, e.g. no round)."""
     if a.keys() != b.keys():
         return False
-    for key in a:
-        x, y = np.asarray(a[key]), np.asarray(b[key])
+    for key, value in a.items():
+        x, y = np.asarray(value), np.asarray(b[key])
         numeric = np.issubdtype(x.dtype, np.number) and np.issubdtype(y.dtype, np.number)
         if x.shape != y.shape or not np.array_equal(x, y, equal_nan=numeric):
             return False
