@@ -30,6 +30,15 @@ resumed from it continues exactly as the uninterrupted run. With ``keep: best`` 
 the evaluated policy with the lowest deterministic MSE on the training conditions (the evaluation
 of a SAC policy swings from one evaluation to the next), else the last one.
 
+Delayed feedback (§2.6). With the env's sensory delay the policy acts on old observations, but
+the critics may read the present state instead (``critic_input: state``, the env's undelayed
+observation, kept beside each observation in the replay): they only train the policy and are
+discarded after training, so what the policy (the model of motor cortex) sees is unchanged, while
+Q-values of the delayed observation and the action would depend on steps the critic cannot see.
+``delay_ramp_start`` adds a curriculum: the training envs run without delay before that round and
+gain one control step of delay every ``delay_ramp_rounds`` rounds up to the configured one; the
+evaluation env (``eval_mse``, ``keep: best``) always has the full delay.
+
 Neural constraints (§3.12) are added to the policy loss; ``T`` is the number of valid steps in the
 batch, ``u_t`` the feed-forward layer's activity, ``x_t`` the RNN's:
 
@@ -848,8 +857,11 @@ def train(make_env: Callable[[], object], settings: SACSettings, *,
     elapsed = curves["wall_s"][-1] if start else 0.0
     for r in range(start, s.n_rounds):
         t0 = time.perf_counter()
+        delay = s.delay_steps_at(r, env.max_delay_steps)
+        if delay != env.delay_steps:
+            log.info("round %d: training with a delay of %d control steps", r + 1, delay)
         for e in envs:
-            e.set_delay_steps(s.delay_steps_at(r, e.max_delay_steps))
+            e.set_delay_steps(delay)
         rng, gen = _streams(s.seed, 0, r)
         resets = [{"seed": int(x)} for x in rng.integers(0, 2**31 - 1, size=s.n_envs)]
         episodes = run_episodes(agent.policy, envs, resets, generator=gen)
