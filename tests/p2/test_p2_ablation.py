@@ -11,7 +11,8 @@ from tests.p2.test_p2_musim_steps import ENV, SAC, SPEEDS, TASK, _recordings
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact
 from motorloop.models.musim_controller import MuSimPolicy, ablated_policy
-from motorloop.steps.musim import _recorded_env, simulate_musim, train_musim
+from motorloop.steps._musim import recorded_env
+from motorloop.steps.musim import simulate_musim, train_musim
 from motorloop.steps.musim_ablation import _ablation_plan, ablate_musim, plot_p2_fig4
 
 # every channel on, so that each feedback group has something to remove
@@ -89,7 +90,7 @@ def test_a_slot_outside_the_observation_is_refused():
 @pytest.fixture(scope="module")
 def env(tmp_path_factory):
     path = _recordings(tmp_path_factory.mktemp("rec") / "D_cycling.nc")
-    return _recorded_env(read_artifact(path), np.asarray(SPEEDS), FULL_ENV, path)
+    return recorded_env(read_artifact(path), np.asarray(SPEEDS), FULL_ENV, path)
 
 
 def test_each_ablation_removes_exactly_the_slots_of_its_channels(env):

@@ -21,7 +21,7 @@ import xarray as xr
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
-from motorloop.steps.musim import _activity, _recorded_env, _recordings, _speeds
+from motorloop.steps._musim import activity_dataset, condition_speeds, read_recordings, recorded_env
 
 __all__ = ["ablate_musim", "plot_p2_fig4"]  # the steps, one per rule
 
@@ -190,16 +190,16 @@ def ablate_musim(inputs, outputs, params):
     from motorloop.train.musim_rollout import simulate
 
     settings = params["ablations"]
-    recordings = _recordings(inputs.recordings)
-    speeds = _speeds(recordings, params["task"], inputs.recordings)
+    recordings = read_recordings(inputs.recordings)
+    speeds = condition_speeds(recordings, params["task"], inputs.recordings)
     splits = speed_splits(speeds, params["task"]["train_speeds"])
-    env = _recorded_env(recordings, speeds, params["env"], inputs.recordings)
+    env = recorded_env(recordings, speeds, params["env"], inputs.recordings)
     plan = _ablation_plan(settings["removed"], env.obs_slices)
     policy = _policy(inputs.model, env)
     runs = {}
     for name, (slots, recurrent) in plan.items():
         sim = simulate(ablated_policy(policy, slots, recurrent), env, seed=params["seed"])
-        runs[name] = _activity(sim, recordings, speeds, splits, params["env"])
+        runs[name] = activity_dataset(sim, recordings, speeds, splits, params["env"])
         log.info("%s (%d observation slots fed 0%s)", name, slots.size,
                  ", W_hh = 0" if recurrent else "")
     activity = _stacked(runs, settings["removed"])

@@ -18,7 +18,7 @@ import xarray as xr
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
-from motorloop.steps.musim import _finite, _on_activity_grid
+from motorloop.steps._musim import check_finite, on_activity_grid
 
 __all__ = ["ellipses_musim", "jpca_musim", "plot_p2_fig2"]  # the steps, one per rule
 
@@ -33,9 +33,9 @@ def _sources(inputs, controller: str) -> tuple[dict[str, xr.DataArray], xr.Datas
     activity = read_artifact(inputs.activity, dims={"rates": _NEURAL, "speed_hz": ("condition",),
                                                     "split": ("condition",)})
     recordings = read_artifact(inputs.recordings, dims={"rates": _NEURAL})
-    recordings = _on_activity_grid(activity, recordings, (inputs.activity, inputs.recordings))
-    _finite(activity["rates"].values, inputs.activity, "rates")
-    _finite(recordings["rates"].values, inputs.recordings, "rates")
+    recordings = on_activity_grid(activity, recordings, (inputs.activity, inputs.recordings))
+    check_finite(activity["rates"].values, inputs.activity, "rates")
+    check_finite(recordings["rates"].values, inputs.recordings, "rates")
     return {controller: activity["rates"], RECORDED: recordings["rates"]}, activity
 
 
@@ -116,7 +116,7 @@ def plot_p2_fig2(inputs, outputs, params):
     activity = read_artifact(inputs.activity, dims={"hand_pos": hand, "speed_hz": ("condition",),
                                                     "split": ("condition",)})
     recordings = read_artifact(inputs.recordings, dims={"hand_pos": hand})
-    recordings = _on_activity_grid(activity, recordings, (inputs.activity, inputs.recordings))
+    recordings = on_activity_grid(activity, recordings, (inputs.activity, inputs.recordings))
     ellipses = read_artifact(inputs.ellipses, dims={
         "projection": ("source", "condition", "phase", "ellipse_axis")})
     jpca_plot = read_artifact(inputs.jpca_plot, dims={

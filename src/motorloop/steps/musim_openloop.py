@@ -16,7 +16,7 @@ import xarray as xr
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact
 from motorloop.steps._common import attrs_for
-from motorloop.steps.musim import _finite, _regular_time, _speeds
+from motorloop.steps._musim import check_finite, condition_speeds, regular_time_step
 
 __all__ = ["train_openloop"]  # the steps, one per rule
 
@@ -31,7 +31,7 @@ def _emg_recordings(path) -> xr.Dataset:
     if _EMG not in ds or ds[_EMG].ndim != 3 or ds[_EMG].dims[:2] != ("condition", "time"):
         raise InputError(path, _EMG, "need a (condition, time, channel) variable: the EMG the "
                          "open-loop RNN learns to produce")
-    _finite(ds[_EMG].values, path, _EMG)
+    check_finite(ds[_EMG].values, path, _EMG)
     return ds
 
 
@@ -65,8 +65,8 @@ def train_openloop(inputs, outputs, params):
     )
 
     recordings = _emg_recordings(inputs.recordings)
-    dt_s = _regular_time(recordings, inputs.recordings)
-    speeds = _speeds(recordings, params["task"], inputs.recordings)
+    dt_s = regular_time_step(recordings, inputs.recordings)
+    speeds = condition_speeds(recordings, params["task"], inputs.recordings)
     splits = speed_splits(speeds, params["task"]["train_speeds"])
     settings = OpenLoopSettings.from_mapping(params["openloop"])
     try:

@@ -24,16 +24,16 @@ import xarray as xr
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
-from motorloop.steps.musim import (
-    _activity,
-    _finite,
-    _on_activity_grid,
-    _predictors,
-    _recorded_env,
-    _recordings,
-    _settings,
-    _subset_env,
-    _untrained_policy,
+from motorloop.steps._musim import (
+    activity_dataset,
+    check_finite,
+    on_activity_grid,
+    predictors,
+    read_recordings,
+    recorded_env,
+    sac_settings,
+    subset_env,
+    untrained_policy,
 )
 
 # the steps, one per rule
@@ -59,8 +59,8 @@ def _task_values(recordings: xr.Dataset, reaching: dict) -> np.ndarray:
 
 def _reaching_env(recordings: xr.Dataset, params, path):
     """Every recorded reach in one environment (no early termination)."""
-    return _recorded_env(recordings, _task_values(recordings, params["reaching"]), params["env"],
-                         path)
+    return recorded_env(recordings, _task_values(recordings, params["reaching"]), params["env"],
+                        path)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -109,8 +109,8 @@ def train_musim_reaching(inputs, outputs, params):
     from motorloop.tasks.musim_reaching import snapshot_rounds
     from motorloop.train.sac import EpisodeReplay, save_checkpoint, train
 
-    recordings = _recordings(inputs.recordings)
-    settings = _settings(params["sac"])
+    recordings = read_recordings(inputs.recordings)
+    settings = sac_settings(params["sac"])
     env = params["env"]
     full = _reaching_env(recordings, params, inputs.recordings)
     values = _task_values(recordings, params["reaching"])
@@ -126,7 +126,7 @@ def train_musim_reaching(inputs, outputs, params):
         if stop in snapshots:  # kept before the kill
             continue
         agent, curves = train(
-            lambda: _subset_env(full, every, values, env, env["terminate_distance"]),
+            lambda: subset_env(full, every, values, env, env["terminate_distance"]),
             dataclasses.replace(settings, n_rounds=stop), eval_env=full, checkpoint=resume,
             meta={**meta, **_snapshot_meta(snapshots)})
         if stop < settings.n_rounds:
@@ -187,7 +187,7 @@ def _controllers(controller: str, inputs, env, params) -> list:
     if controller == "cycling":
         return [(np.nan, _trained_policy(inputs.model))]
     if controller == "random":  # the reaching run's start: its seed, widths and sizes
-        return [(0, _untrained_policy(env, _settings(params["sac"])))]
+        return [(0, untrained_policy(env, sac_settings(params["sac"])))]
     raise InputError("config", "controller", f"unknown µSim controller {controller!r}")
 
 
@@ -202,7 +202,7 @@ def _simulated(policy, env, recordings, params, model_path) -> xr.Dataset:
     sim = simulate(policy, env, seed=params["seed"])
     values = _task_values(recordings, params["reaching"])
     # the cycling schema's speed and split do not apply to the reaches: the task scalar does
-    ds = _activity(sim, recordings, values, ["reaching"] * values.size, params["env"])
+    ds = activity_dataset(sim, recordings, values, ["reaching"] * values.size, params["env"])
     ds = ds.drop_vars(["speed_hz", "split"])
     ds["task_value"] = ("condition", values)
     return ds
@@ -214,7 +214,7 @@ def simulate_musim_reaching(inputs, outputs, params):
     from motorloop.train.musim_rollout import kinematic_mse
 
     controller = params["controller"]
-    recordings = _recordings(inputs.recordings)
+    recordings = read_recordings(inputs.recordings)
     env = _reaching_env(recordings, params, inputs.recordings)
     model_path = getattr(inputs, "model", "config")
     runs = [(rnd, _simulated(policy, env, recordings, params, model_path))
@@ -247,16 +247,16 @@ def _read_controllers(inputs, recordings: xr.Dataset) -> tuple[list, xr.Dataset]
     for kind in ("reaching", "cycling", "random"):
         path = inputs[kind]
         ds = read_artifact(path, dims=_SIMULATION)
-        grid = _on_activity_grid(ds, recordings, (path, inputs.recordings))
-        _finite(ds["rates"].values, path, "rates")
+        grid = on_activity_grid(ds, recordings, (path, inputs.recordings))
+        check_finite(ds["rates"].values, path, "rates")
         controllers.append(Controller(kind, kind, float(ds.attrs.get("round", np.nan)), ds))
     if "snapshots" in inputs.keys():  # noqa: SIM118  (a Namedlist: `in` looks at its values)
         path = inputs.snapshots
         snaps = read_artifact(path, dims={k: ("round", *v) for k, v in _SIMULATION.items()})
         for rnd in snaps["round"].values:
             ds = snaps.sel(round=rnd)
-            _on_activity_grid(ds, recordings, (path, inputs.recordings))
-            _finite(ds["rates"].values, path, "rates")
+            on_activity_grid(ds, recordings, (path, inputs.recordings))
+            check_finite(ds["rates"].values, path, "rates")
             controllers.append(Controller(f"round_{int(rnd):04d}", "snapshot", float(rnd), ds))
     return controllers, grid
 
@@ -269,10 +269,10 @@ def evaluate_musim_reaching(inputs, outputs, params):
 
     recordings = read_artifact(inputs.recordings, dims={"rates": _NEURAL})
     controllers, recordings = _read_controllers(inputs, recordings)
-    _finite(recordings["rates"].values, inputs.recordings, "rates")
+    check_finite(recordings["rates"].values, inputs.recordings, "rates")
     settings, reaching = params["analysis"], params["reaching"]
     # on the recordings' time grid, which the movement period is selected from
-    baselines = {name: _predictors(recordings, fields, inputs.recordings)
+    baselines = {name: predictors(recordings, fields, inputs.recordings)
                  .assign_coords(time=recordings["time"].values)
                  for name, fields in reaching["baselines"].items()}
     try:

@@ -22,8 +22,8 @@ import xarray as xr
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
-from motorloop.steps.musim import (_finite, _on_activity_grid, _predictors, _unit_recordings,
-                                   nusim_targets)
+from motorloop.steps._musim import check_finite, on_activity_grid, predictors, read_unit_rates
+from motorloop.steps.musim import nusim_targets
 
 __all__ = ["analyse_delay", "compare_nusim", "plot_p2_fig3"]  # the steps, one per rule
 
@@ -99,8 +99,8 @@ def compare_nusim(inputs, outputs, params):
 
     nusim = read_artifact(inputs.nusim, dims={"rates": _NEURAL, "split": ("condition",)})
     musim = read_artifact(inputs.musim, dims={"rates": _NEURAL})
-    recordings = _on_activity_grid(nusim, _unit_recordings(inputs.recordings),
-                                   (inputs.nusim, inputs.recordings))
+    recordings = on_activity_grid(nusim, read_unit_rates(inputs.recordings),
+                                  (inputs.nusim, inputs.recordings))
     splits = nusim["split"].values.astype(str)
     expected = speed_splits(nusim["speed_hz"].values, params["task"]["train_speeds"])
     if list(splits) != expected:
@@ -108,7 +108,7 @@ def compare_nusim(inputs, outputs, params):
                          f"give {expected}")
     train = np.flatnonzero(splits == "train")
     for ds, path in ((nusim, inputs.nusim), (musim, inputs.musim)):
-        _finite(ds["rates"].values, path, "rates")
+        check_finite(ds["rates"].values, path, "rates")
     if musim.sizes["time"] != nusim.sizes["time"]:
         raise InputError(inputs.musim, "time", f"{musim.sizes['time']} time points, "
                          f"{inputs.nusim} has {nusim.sizes['time']}")
@@ -117,7 +117,7 @@ def compare_nusim(inputs, outputs, params):
     n = recorded.shape[-1]
     target = xr.DataArray(recorded, dims=_NEURAL)
     alpha = params["analysis"]["ridge_alpha"]
-    emg = _predictors(recordings, ["emg"], inputs.recordings)
+    emg = predictors(recordings, ["emg"], inputs.recordings)
     predictions = {
         "nusim": direct,
         "musim_lra": ridge_lra(musim["rates"], target, "leave_one_condition_out",
@@ -166,8 +166,8 @@ def delay_table(activity: dict[str, xr.Dataset], delay_steps: dict[str, int], pa
     rows = []
     for name, ds in activity.items():
         rates = ds["rates"].values
-        _finite(rates, paths[name], "rates")
-        _finite(ds["state"].values, paths[name], "state")
+        check_finite(rates, paths[name], "rates")
+        check_finite(ds["state"].values, paths[name], "state")
         state, _ = _standardised(ds["state"].values, paths[name])
         lag = delay_steps[name]
         # what the RNN received: s_{t - lag}, the start state before the first lag steps
@@ -238,7 +238,7 @@ def plot_p2_fig3(inputs, outputs, params):
 
     nusim = read_artifact(inputs.nusim, dims={"rates": _NEURAL, "hand_pos": (
         "condition", "time", "hand_pos_channel"), "split": ("condition",)})
-    recordings = _on_activity_grid(nusim, read_artifact(inputs.recordings, dims={
+    recordings = on_activity_grid(nusim, read_artifact(inputs.recordings, dims={
         "rates": _NEURAL, "hand_pos": ("condition", "time", "hand_pos_channel")}),
         (inputs.nusim, inputs.recordings))
     train = np.flatnonzero(nusim["split"].values.astype(str) == "train")
