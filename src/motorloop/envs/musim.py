@@ -183,7 +183,9 @@ class MuSimEnv(gym.Env):
     Notes
     -----
     ``reset(options={"condition": c})`` picks a condition; otherwise it is drawn from the seeded
-    generator. ``info`` carries ``condition``, ``distance`` (m) and ``target``.
+    generator. ``info`` carries ``condition``, ``distance`` (m), ``target`` and ``state`` (the
+    observation without the delay). ``delay_steps`` is the delay in control steps, at most
+    ``max_delay_steps`` (the configured one); :meth:`set_delay_steps` changes it.
     """
 
     metadata: ClassVar[dict] = {"render_modes": []}
