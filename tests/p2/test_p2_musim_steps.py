@@ -163,6 +163,22 @@ def test_a_killed_training_resumes_from_its_checkpoint_and_ends_as_an_uninterrup
     assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
 
 
+def test_a_killed_training_rerun_with_more_rounds_continues_from_its_checkpoint(
+        tmp_path, kill_sac_training, caplog):
+    recordings = _recordings(tmp_path / "D_cycling.nc")
+    kill_sac_training.at(1)
+    with pytest.raises(kill_sac_training.error):
+        _train(tmp_path / "run", recordings)
+    kill_sac_training.off()
+    with caplog.at_level("INFO", logger="motorloop"):  # another step size: a fresh start
+        _train(tmp_path / "run", recordings, sac={**SAC, "lr": SAC["lr"] / 2})
+    assert "resumed from" not in caplog.text
+    caplog.clear()
+    with caplog.at_level("INFO", logger="motorloop"):
+        _train(tmp_path / "run", recordings, sac={**SAC, "n_rounds": SAC["n_rounds"] + 1})
+    assert "resumed from" in caplog.text and "at round 1" in caplog.text
+
+
 # --- ηµSim and committed controllers -------------------------------------------------------------
 
 def test_nusim_targets_scale_each_neuron_to_0_1_over_the_training_speeds(tmp_path):

@@ -111,14 +111,22 @@ def _check_pretrained(path, settings, meta: dict) -> dict:
     return state
 
 
+def _resume_key(params) -> dict:
+    """The rule's parameters without the SAC settings a resumed run may change (more rounds,
+    other checkpoint, log or evaluation intervals), so that such a rerun finds its checkpoint."""
+    from motorloop.train.sac import RESUMABLE
+
+    return {**params, "sac": {k: v for k, v in params["sac"].items() if k not in RESUMABLE}}
+
+
 def train_musim(inputs, outputs, params):
     """Train one µSim controller with SAC on the training speeds (resumable after a kill).
 
     The running checkpoint lives beside the output under a name that hashes the rule's
-    parameters: a killed job resumes from it when rerun with the same settings (Snakemake
-    removes the incomplete output, not this file), and a changed setting starts afresh. With
-    ``pretrained`` among the inputs (``musim.use_pretrained``) the committed model file is
-    checked against the settings and taken as it is.
+    parameters: a killed job resumes from it when rerun with the same settings or more rounds
+    (Snakemake removes the incomplete output, not this file), and a changed setting starts
+    afresh. With ``pretrained`` among the inputs (``musim.use_pretrained``) the committed model
+    file is checked against the settings and taken as it is.
     """
     from motorloop.io.artifacts import sha256_of_params
     from motorloop.tasks.cycling import speed_splits
@@ -157,7 +165,7 @@ def train_musim(inputs, outputs, params):
             log.info("ηµSim: RNN units 0-%d follow the %d recorded neurons (weight %g)",
                      scaled.sizes["unit"] - 1, scaled.sizes["unit"], settings.nusim_weight)
         resume = Path(outputs.model).parent / "resume" / (
-            f"{params['controller']}-{sha256_of_params(params)[:12]}.pt")
+            f"{params['controller']}-{sha256_of_params(_resume_key(params))[:12]}.pt")
         agent, curves = train(
             lambda: subset_env(full, train_speeds, speeds, env, env["terminate_distance"]),
             settings, recordings=constrained, eval_env=subset_env(full, train_speeds, speeds, env),

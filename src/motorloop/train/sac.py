@@ -83,6 +83,7 @@ __all__ = [
     "CHECKPOINT_FORMAT",
     "CURVES",
     "MODEL_FORMAT",
+    "RESUMABLE",
     "EpisodeBatch",
     "EpisodeReplay",
     "Recordings",
@@ -104,8 +105,8 @@ log = logging.getLogger("motorloop")
 
 CHECKPOINT_FORMAT = "motorloop-p2-sac-checkpoint-1"
 MODEL_FORMAT = "motorloop-p2-sac-model-1"
-# Settings that do not change what a run computes; a resumed run may change them.
-_RESUMABLE = ("n_rounds", "checkpoint_every", "log_every", "eval_every")
+# Settings that do not change what a run computes up to a round; a resumed run may change them.
+RESUMABLE = ("n_rounds", "checkpoint_every", "log_every", "eval_every")
 CURVES = ("env_steps", "updates", "episode_return", "kinematic_mse", "eval_mse", "loss_critic",
           "loss_policy", "loss_temperature", "alpha", "entropy", "reg_weights", "reg_rates",
           "reg_dynamics", "loss_nusim", "wall_s")
@@ -750,11 +751,11 @@ def saved_settings(state: dict) -> dict:
 
 def _check_resumable(path, state: dict, agent: SACAgent) -> None:
     saved, now = saved_settings(state), asdict(agent.settings)
-    differ = sorted(k for k in now if k not in _RESUMABLE and saved.get(k) != now[k])
+    differ = sorted(k for k in now if k not in RESUMABLE and saved.get(k) != now[k])
     if differ:
         changes = ", ".join(f"{k}: {saved.get(k)!r} -> {now[k]!r}" for k in differ)
         raise ValueError(f"{path}: written with other settings ({changes}); only "
-                         f"{', '.join(_RESUMABLE)} may change on resume")
+                         f"{', '.join(RESUMABLE)} may change on resume")
     if state["dims"] != _dims(agent):
         raise ValueError(f"{path}: written for observation/action sizes {state['dims']}, the "
                          f"environment has {_dims(agent)}")
