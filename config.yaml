@@ -472,18 +472,19 @@ musim:
   # µSim itself, ηµSim (§2.3, §3.13: RNN units follow the recorded neurons, musim.nusim) and the
   # delay experiment (§2.6: the whole observation 60 ms old).
   # The delayed controller does not learn the task when trained like µSim with the delay from
-  # the start (400 rounds: 547 cm^2 on the training speeds, holding still 31; ending episodes
-  # at 15 cm: 553; the recurrent critic: 1220 after 325 of 800 rounds): its training episodes
-  # end after about 11 steps. Two changes of the training, not of the model, task or loss
-  # (workflow/checkpoints/p2/README.md): its critics read the present, undelayed state (they
-  # only train the policy, which sees the 60 ms old observation), and a curriculum: µSim's
-  # training without delay for 150 rounds, then 10 ms more delay every 40 rounds up to 60 ms.
+  # the start (400 rounds: 547 cm^2 on the training speeds, holding still 31): its training
+  # episodes end after about 11 steps. It is trained differently, not with another model, task
+  # or loss (workflow/checkpoints/p2/README.md has what was tried): its critics read the
+  # present, undelayed state (they only train the policy, which sees the 60 ms old
+  # observation); a curriculum, µSim's training without delay for 150 rounds, then 10 ms more
+  # every 100 rounds up to 60 ms at round 650; episodes end at 25 cm from the target, not 8;
+  # 2000 rounds.
   controllers:
     musim: {}
     nusim: {nusim: true}
     musim_delay:
-      env: {delay_ms: 60.0}
-      sac: {critic_input: state, delay_ramp_start: 150, delay_ramp_rounds: 40, n_rounds: 700}
+      env: {delay_ms: 60.0, terminate_distance: 0.25}
+      sac: {critic_input: state, delay_ramp_start: 150, delay_ramp_rounds: 100, n_rounds: 2000}
   nusim:
     # The recorded neurons (all of the session's, null, or the first n) follow the first RNN units
     # on the training speeds, each scaled to [0, 1] over them (min-max: the RNN's rates are tanh

@@ -56,3 +56,27 @@ def test_a_controller_the_schema_refuses_stops_the_run_naming_its_key(repo_copy,
     assert result.returncode != 0
     assert message in result.stdout + result.stderr
     assert not (tmp_path / "results").exists()
+
+
+def test_the_default_run_takes_the_committed_controllers_that_match_its_config(repo_copy,
+                                                                               tmp_path):
+    """The default profile loads workflow/checkpoints/p2/*.pt only if each was trained with the
+    settings config.yaml gives its controller (train_musim checks them): a changed setting or
+    a stale file stops the default run, so this test runs the real check on every file."""
+    import filecmp
+    import subprocess
+
+    import yaml
+
+    from tests.workflow.conftest import SNAKEMAKE
+
+    for name in ("Snakefile", "config.yaml", "profiles", "workflow", "src"):
+        (tmp_path / name).symlink_to(repo_copy / name)  # committed paths are relative to here
+    pretrained = yaml.safe_load((repo_copy / "config.yaml").read_text())["musim"]["pretrained"]
+    targets = [f"{P2}/models/{controller}.pt" for controller in pretrained]
+    result = subprocess.run([*SNAKEMAKE, "--cores", "2", *targets], cwd=tmp_path,
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout + result.stderr
+    for controller, path in pretrained.items():
+        assert filecmp.cmp(tmp_path / P2 / "models" / f"{controller}.pt", repo_copy / path,
+                           shallow=False), controller

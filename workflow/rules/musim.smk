@@ -1,9 +1,9 @@
 # P2 µSim (Almani et al.): a SAC-trained controller of a MuJoCo arm tracking the recorded cycling
 # kinematics (§2.1-2.2, §3.2-3.13); it is simulated on every recorded speed, scored, and its RNN
 # compared with the recorded neurons (§3.14-3.17).
-MUSIM_CODE = ("steps/musim.py", "tasks/cycling.py", "envs/musim.py", "envs/musim_model.py",
-              "envs/musim_obs.py", "envs/musim_targets.py", "models/musim_controller.py",
-              "train/sac.py", "train/musim_rollout.py")
+MUSIM_CODE = ("steps/musim.py", "steps/_musim.py", "tasks/cycling.py", "envs/musim.py",
+              "envs/musim_model.py", "envs/musim_obs.py", "envs/musim_targets.py",
+              "models/musim_controller.py", "train/sac.py", "train/musim_rollout.py")
 MUSIM_TARGETS = [
     *expand("results/p2_musim/models/{controller}_curves.nc", controller=MUSIM_CONTROLLERS),
     *expand("results/p2_musim/activity/{controller}.nc", controller=MUSIM_CONTROLLERS),
@@ -24,15 +24,15 @@ if "musim_delay" in MUSIM_CONTROLLERS:
 MUSIM_CONTROLLER_NAMES = "|".join(MUSIM_CONTROLLERS)
 
 
-# the open-loop RNN baseline (speed -> EMG); steps/musim.py holds the input checks it shares
-OPENLOOP_CODE = ("steps/musim_openloop.py", "steps/musim.py", "tasks/cycling.py",
+# the open-loop RNN baseline (speed -> EMG); steps/_musim.py holds the input checks it shares
+OPENLOOP_CODE = ("steps/musim_openloop.py", "steps/_musim.py", "tasks/cycling.py",
                  "models/openloop_rnn.py", "train/openloop.py")
 # compare_musim reads the simulations and the recordings only: the analyses, not the training code
-MUSIM_ANALYSIS_CODE = ("steps/musim.py", "tasks/cycling.py", "analysis/_validation.py",
-                       "analysis/pca.py", "analysis/cca.py", "analysis/lra.py",
-                       "analysis/procrustes.py")
+MUSIM_ANALYSIS_CODE = ("steps/musim.py", "steps/_musim.py", "tasks/cycling.py",
+                       "analysis/_validation.py", "analysis/pca.py", "analysis/cca.py",
+                       "analysis/lra.py", "analysis/procrustes.py")
 # jpca_musim and ellipses_musim read any controller's simulation and the recordings
-MUSIM_DYNAMICS_CODE = ("steps/musim_dynamics.py", "steps/musim.py", "tasks/cycling.py",
+MUSIM_DYNAMICS_CODE = ("steps/musim_dynamics.py", "steps/_musim.py", "tasks/cycling.py",
                        "tasks/cycling_dynamics.py", "analysis/_validation.py", "analysis/pca.py",
                        "analysis/jpca.py", "analysis/ellipses.py", "preprocess/spikes.py")
 
@@ -225,8 +225,8 @@ rule plot_p2_fig3:
         "results/benchmarks/plot_p2_fig3/fig3.tsv"
     params:
         nusim=MUSIM["nusim"],
-        code=code_version("steps/musim_variants.py", "steps/musim.py", "figures/p2_nusim.py",
-                          "figures/style.py"),
+        code=code_version("steps/musim_variants.py", "steps/musim.py", "steps/_musim.py",
+                          "figures/p2_nusim.py", "figures/style.py"),
     conda:
         ENV
     script:
@@ -299,7 +299,7 @@ rule plot_p2_fig2:
     benchmark:
         "results/benchmarks/plot_p2_fig2/fig2.tsv",
     params:
-        code=code_version("steps/musim_dynamics.py", "steps/musim.py", "figures/p2.py",
+        code=code_version("steps/musim_dynamics.py", "steps/_musim.py", "figures/p2.py",
                           "figures/style.py", "tasks/cycling.py"),
     conda:
         ENV
@@ -313,12 +313,14 @@ rule plot_p2_fig2:
 MUSIM_ABLATION = {**MUSIM["ablations"], "jpca": {
     "n_pcs": MUSIM["jpca"]["n_pcs"], "windows_ms": MUSIM["jpca"]["windows_ms"],
     "onset_ms": MUSIM["onset_ms"],
-    "subtract_cross_condition_mean": MUSIM["jpca"]["subtract_cross_condition_mean"]}}
+    "subtract_cross_condition_mean": MUSIM["jpca"]["subtract_cross_condition_mean"],
+    "soft_norm_offset": MUSIM["jpca"]["soft_norm_offset"]}}
 if MUSIM_ABLATION["controller"] not in MUSIM_CONTROLLERS:
     raise ValueError(f"config musim.ablations.controller: {MUSIM_ABLATION['controller']!r} is not "
                      f"one of musim.controllers ({', '.join(MUSIM_CONTROLLERS)})")
 MUSIM_ABLATED = musim_controller(MUSIM_ABLATION["controller"])
-MUSIM_ABLATION_CODE = ("steps/musim_ablation.py", "steps/musim.py", "tasks/cycling.py",
+MUSIM_ABLATION_CODE = ("steps/musim_ablation.py", "steps/_musim.py", "tasks/cycling.py",
+                       "tasks/cycling_dynamics.py", "preprocess/spikes.py",
                        "envs/musim.py", "envs/musim_model.py", "envs/musim_obs.py",
                        "envs/musim_targets.py", "models/musim_controller.py",
                        "train/musim_rollout.py", "analysis/_validation.py", "analysis/jpca.py",
@@ -368,7 +370,8 @@ rule plot_p2_fig4:
         figure_speeds=MUSIM_ABLATION["figure_speeds"],
         code=code_version("steps/musim_ablation.py", "figures/p2_ablation.py",
                           "figures/style.py", "analysis/_validation.py", "analysis/jpca.py",
-                          "analysis/pca.py", "compare.py"),
+                          "analysis/pca.py", "compare.py", "tasks/cycling_dynamics.py",
+                          "preprocess/spikes.py"),
     conda:
         ENV
     script:

@@ -7,7 +7,7 @@
 REACHING_CODE = (*MUSIM_CODE, "steps/musim_reaching.py", "tasks/musim_reaching.py")
 REACHING_ANALYSIS_CODE = (*MUSIM_ANALYSIS_CODE, "steps/musim_reaching.py",
                           "tasks/musim_reaching.py", "train/musim_rollout.py")
-REACHING_FIGURE_CODE = ("steps/musim.py", "steps/musim_reaching.py", "figures/p2_reaching.py",
+REACHING_FIGURE_CODE = ("steps/_musim.py", "steps/musim_reaching.py", "figures/p2_reaching.py",
                         "figures/style.py")
 MUSIM_REACHING_TARGETS = [
     "results/p2_musim/models/musim_reaching_curves.nc",
