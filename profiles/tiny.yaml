@@ -55,8 +55,11 @@ musim:
         n_ff: 16, n_rnn: 16, critic_hidden: 16, checkpoint_every: 1, log_every: 1,
         eval_every: 1}
   use_pretrained: false       # the committed controllers are default-profile ones
-  # the delayed controller's own rounds, and its delay ramp within them
+  # the delayed controller's own rounds, and its delay ramp within them (all three listed, so
+  # that they keep config.yaml's order: the merged block starts with the keys named here)
   controllers:
+    musim: {}
+    nusim: {nusim: true}
     musim_delay: {sac: {n_rounds: 2, delay_ramp_start: 0, delay_ramp_rounds: 1}}
   nusim: {n_units: 8}         # of the tiny RNN's 16 units
   openloop: {n_hidden: 16, n_iterations: 20, log_every: 5}

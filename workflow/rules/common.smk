@@ -181,9 +181,8 @@ def _check_musim_controllers():
             error = jsonschema.exceptions.best_match(
                 validator.iter_errors(musim_controller(name)[block]))
             if error is not None:
-                where = ".".join(map(str, error.absolute_path))
-                raise ValueError(f"config musim.controllers.{name}.{block}"
-                                 f"{'.' + where if where else ''}: {error.message}")
+                key = ".".join(["musim.controllers", name, block, *map(str, error.absolute_path)])
+                raise ValueError(f"config {key}: {error.message}")
 
 
 _check_musim_controllers()
