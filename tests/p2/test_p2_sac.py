@@ -524,7 +524,7 @@ def test_a_critic_of_the_state_trains_as_one_of_the_observation_without_delay_an
     assert not np.array_equal(delayed_a[np.isfinite(delayed_a)], delayed_b[np.isfinite(delayed_b)])
 
 
-def test_a_file_written_before_a_setting_existed_reads_it_at_its_default(tmp_path):
+def test_a_file_written_before_a_setting_existed_reads_it_at_its_default(tmp_path, caplog):
     path = tmp_path / "sac.pt"
     train(_make_elbow_env, SACSettings(**{**TINY, "n_rounds": 1}), checkpoint=path)
     state = torch.load(path, weights_only=True)
@@ -532,8 +532,11 @@ def test_a_file_written_before_a_setting_existed_reads_it_at_its_default(tmp_pat
         del state["settings"][key]
     torch.save(state, path)
     assert saved_settings(load_checkpoint(path))["critic_input"] == "observation"
-    resumed, _ = train(_make_elbow_env, SACSettings(**{**TINY, "n_rounds": 2}), checkpoint=path)
-    assert int(resumed.settings.n_rounds) == 2
+    with caplog.at_level("INFO", logger="motorloop"):
+        _, curves = train(_make_elbow_env, SACSettings(**{**TINY, "n_rounds": 2}),
+                          checkpoint=path)
+    assert "resumed from" in caplog.text and "at round 1" in caplog.text  # not refused
+    assert curves.sizes["round"] == 2
 
 
 def test_resume_with_other_settings_is_refused(tmp_path):
