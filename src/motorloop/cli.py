@@ -4,12 +4,23 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
+from pathlib import Path
 
 from motorloop.errors import InputError
 
 
+# checkpoint keys that count the training done: P1 batches, P2 SAC rounds, the rounds at which
+# the reaching run kept its policy snapshots
+_COUNTERS = ("batch", "round", "rounds")
+# a longer list (a training curve, the snapshots) is shown as its length and end items
+_MAX_LIST = 8
+
+
 def _inspect(args) -> dict:
+    if Path(args.artifact).suffix == ".pt":
+        return _inspect_checkpoint(args.artifact)
     from motorloop.io.artifacts import read_artifact
 
     ds = read_artifact(args.artifact)
@@ -17,6 +28,86 @@ def _inspect(args) -> dict:
         "dims": dict(ds.sizes),
         "variables": {name: list(var.dims) for name, var in ds.data_vars.items()},
         "attrs": {k: (v.item() if hasattr(v, "item") else v) for k, v in ds.attrs.items()},
+    }
+
+
+def _tensors(value):
+    """Every tensor in a checkpoint's nested dicts and lists."""
+    if hasattr(value, "numel"):
+        yield value
+    elif isinstance(value, dict):
+        for item in value.values():
+            yield from _tensors(item)
+    elif isinstance(value, (list, tuple)):
+        for item in value:
+            yield from _tensors(item)
+
+
+def _summary(value):
+    """``value`` as JSON data: a tensor as ``"<dtype> [shape]"``, a long list as its length and
+    first and last items, everything else as it is."""
+    if hasattr(value, "numel"):
+        return f"{str(value.dtype).removeprefix('torch.')} {list(value.shape)}"
+    if isinstance(value, dict):
+        return {str(key): _summary(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        if len(value) <= _MAX_LIST:
+            return [_summary(item) for item in value]
+        return {"length": len(value), "first": _summary(value[0]),
+                "last": _summary(value[-1])}
+    return value
+
+
+def _inspect_checkpoint(path) -> dict:
+    """A ``.pt`` file's format, training counters, meta, content hash and tensor shapes.
+
+    Parameters
+    ----------
+    path : str
+        A checkpoint or model file of the workflow (P1, P2 SAC, open-loop, snapshots, robot
+        priors), or any file ``torch.load(weights_only=True)`` reads.
+
+    Returns
+    -------
+    dict
+        ``format``, ``counters`` (batches or rounds done), ``meta`` (the settings it was trained
+        with), ``content_sha256``, ``tensors`` (count and elements) and ``contents`` (the rest,
+        each tensor as its dtype and shape).
+
+    Raises
+    ------
+    InputError
+        If the file is missing, or ``torch.load(weights_only=True)`` cannot read it.
+    """
+    import torch
+
+    from motorloop.io.artifacts import sha256_of_files
+
+    if not Path(path).is_file():
+        raise InputError(path, "file", "not found")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # torch raises several types for unreadable files
+        # torch's message is a page that suggests loading unsafely; its cause is one sentence
+        text = str(exc)
+        cause = re.search(r"WeightsUnpickler error:\s*(.+)", text)
+        reason = (cause[1] if cause else text.strip() or type(exc).__name__).splitlines()[0]
+        reason = reason.split(". ")[0].rstrip(".")
+        raise InputError(path, "file", f"not a readable torch checkpoint ({reason})") from exc
+    # the robot's prior policies are a bare list of state dicts: no format, counters or meta
+    fields = state if isinstance(state, dict) else {}
+    rest = {key: value for key, value in fields.items()
+            if key not in ("format", "meta", *_COUNTERS)} if fields else state
+    tensors = list(_tensors(state))
+    return {
+        "format": fields.get("format"),
+        "counters": {key: _summary(fields[key]) for key in _COUNTERS if key in fields},
+        "meta": _summary(fields.get("meta", {})),
+        # the workflow's hash of the file (its values, not its wall times): a rule whose only
+        # input this file is records it as inputs_sha256
+        "content_sha256": sha256_of_files([path]),
+        "tensors": {"count": len(tensors), "elements": sum(t.numel() for t in tensors)},
+        "contents": _summary(rest),
     }
 
 
@@ -46,9 +137,11 @@ def _compare(args) -> dict:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="motorloop", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
-    inspect = commands.add_parser("inspect", help="print an artifact's dims, variables and "
-                                  "provenance as JSON")
-    inspect.add_argument("artifact", help="NetCDF artifact written by the workflow")
+    inspect = commands.add_parser(
+        "inspect", help="print an artifact's dims, variables and provenance, or a checkpoint's "
+        "format, counters, meta and tensor shapes, as JSON")
+    inspect.add_argument("artifact", help="NetCDF artifact or .pt checkpoint written by the "
+                         "workflow")
     inspect.set_defaults(run=_inspect)
     compare = commands.add_parser(
         "compare", help="score two datasets (cca, dsa, procrustes, lra) or one (jpca) and print "

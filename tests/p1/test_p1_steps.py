@@ -3,6 +3,7 @@
 import copy
 
 import numpy as np
+import pandas as pd
 import pytest
 import torch
 import xarray as xr
@@ -149,12 +150,39 @@ def test_table3_deltas_are_paired_against_the_monkey_row(tmp_path):
             assert float(row["delta"].sel(model=model)) == pytest.approx(delta)
         assert float(row["mean"].sel(model="monkey")) == pytest.approx(
             np.mean([monkey[s] for s in sessions[monkey_name]]))
-        # constant offsets: every bootstrap delta has the observed sign, so p = 0
+        # constant offsets: every bootstrap delta has the observed sign, so p = 0, which with
+        # 200 resamples means p < 2 / 200; Holm over 3 rows then means p_holm < 3 x 2 / 200
         assert np.all(row["p"].sel(model=list(offsets)).values == 0.0)
         assert np.all(row["p_holm"].sel(model=list(offsets)).values == 0.0)
+        assert float(row["p_min"]) == 0.01 and float(row["p_holm_min"]) == pytest.approx(0.03)
+        assert set(row["p_text"].sel(model=list(offsets)).values) == {"< 0.01"}
+        assert set(row["p_holm_text"].sel(model=list(offsets)).values) == {"< 0.03"}
         assert float(row["delta"].sel(model="monkey")) == 0.0
         assert float(row["p"].sel(model="monkey")) == 1.0
+        assert str(row["p_text"].sel(model="monkey").values) == "1"
+        assert str(row["p_holm_text"].sel(model="monkey").values) == ""  # not in the family
         assert int(row["n_sessions"]) == 3
+    csv = pd.read_csv(out.csv)
+    assert set(csv.p_text[csv.model != "monkey"]) == {"< 0.01"} and (csv.p_min == 0.01).all()
+
+
+def test_table4_p_below_the_resolution_is_printed_as_a_bound(tmp_path):
+    # scores per seed (one RTT session): sr_dense always below scratch, sr_sparse equal to it
+    seeds = {"sr_dense": [0.10, 0.12, 0.11], "sr_sparse": [0.50, 0.55, 0.52],
+             "scratch": [0.50, 0.55, 0.52]}
+    paths, rows = [], {}
+    for row, scores in seeds.items():
+        rows[row] = [f"rtt_{row}_{seed}" for seed in range(len(scores))]
+        paths += [_scores(tmp_path / f"{name}.nc", name, ["I_rtt"], [score])
+                  for name, score in zip(rows[row], scores)]
+    out = Namedlist(fromdict={"csv": str(tmp_path / "t4.csv"), "nc": str(tmp_path / "t4.nc")})
+    steps.make_table4(_named(comparisons=paths), out, {
+        "rows": rows, "bootstrap": {"n_boot": 500, "confidence_level": 0.95, "seed": 0}})
+    table = xr.load_dataset(out.nc)
+    assert float(table["p"].sel(row="sr_dense")) == 0.0  # every resampled delta is negative
+    assert float(table["p_min"]) == 2 / 500
+    assert str(table["p_text"].sel(row="sr_dense").values) == "< 0.004"
+    assert str(table["p_text"].sel(row="sr_sparse").values) == "1"  # the same scores: delta 0
 
 
 def test_reverse_transfer_table_averages_each_monkeys_sessions(tmp_path):

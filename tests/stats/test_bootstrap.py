@@ -8,6 +8,8 @@ from scipy import stats
 from motorloop.stats.bootstrap import (
     bootstrap_mean,
     bootstrap_p_value,
+    p_resolution,
+    p_text,
     paired_bootstrap,
     unpaired_bootstrap,
 )
@@ -124,6 +126,30 @@ def test_p_value_counts_opposite_signs_and_clips_at_one():
     np.testing.assert_allclose(bootstrap_p_value(boot, np.array([1.0, -0.5])), [0.5, 1.0])
 
 
+def test_one_resample_on_the_other_side_gives_the_resolution_of_p():
+    # 2 x 1/100: no positive p is smaller, so a p of 0 means p < p_min, not p = 0
+    boot = np.array([[-1.0] + [1.0] * 99])
+    assert float(bootstrap_p_value(boot, np.array([1.0]))[0]) == p_resolution(100) == 0.02
+
+
+@pytest.mark.parametrize("design", [paired_bootstrap, unpaired_bootstrap])
+def test_every_resample_on_one_side_is_reported_below_the_resolution(design):
+    # every session (seed) of values is above every one of the reference: no resampled delta
+    # can reach zero, so p = 0, which is p < 2 / n_boot
+    values, reference = _sessions([7.5, 7.8, 7.6, 7.9]), _sessions([7.0, 7.1, 7.2, 7.05])
+    ds = design(values, reference, dim="session", n_boot=10_000, seed=8)
+    assert float(ds["p"]) == 0.0
+    assert float(ds["p_min"]) == 2 / 10_000
+    assert str(p_text(ds["p"], float(ds["p_min"])).values) == "< 0.0002"
+
+
+def test_p_text_prints_p_below_its_resolution_as_a_bound():
+    p = xr.DataArray([0.0, 0.0001, 0.0002, 0.0342, 1.0, np.nan], dims=("model",))
+    assert p_text(p, 0.0002).values.tolist() == ["< 0.0002", "< 0.0002", "0.0002", "0.034", "1",
+                                                 ""]
+    assert p_text(p, 0.0002).dims == ("model",)
+
+
 def test_paired_resamples_sessions_jointly():
     # Identical per-session offsets: a joint resample gives a delta of exactly 0.3 every time.
     monkey = np.array([5.0, 9.0, 6.0, 8.0, 7.0])
@@ -139,8 +165,8 @@ def test_table_output_keeps_named_dims_and_coords():
     table = _table()
     ds = paired_bootstrap(table, table.sel(model="Monkey"), n_boot=200, seed=8)
     assert set(ds.data_vars) == {"mean", "ci_low", "ci_high", "delta", "delta_ci_low",
-                                 "delta_ci_high", "p"}
-    assert ds["p"].dims == ("model", "monkey")
+                                 "delta_ci_high", "p", "p_min"}
+    assert ds["p"].dims == ("model", "monkey") and ds["p_min"].dims == ()
     assert list(ds["model"].values) == list(table["model"].values)
 
 

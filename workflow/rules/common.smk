@@ -2,10 +2,9 @@
 import hashlib
 from pathlib import Path
 
-import jsonschema
 import yaml
-from snakemake.utils import validate
 
+from motorloop.config import check_config, load_schema
 from motorloop.tasks.musim_reaching import snapshot_rounds
 from motorloop.train.p1_variants import (dr_models, evaluation_settings, model_specs,
                                          reverse_transfer_models, rtt_models, size_models,
@@ -26,7 +25,10 @@ def _typed(value):
 
 
 config.update(_typed(dict(config)))
-validate(config, schema="../schemas/config.schema.yaml", set_default=True)
+# our check, not snakemake.utils.validate: the same defaults, but an error is one line naming the
+# key path instead of the whole schema and config
+SCHEMA = load_schema(Path(workflow.basedir) / "workflow/schemas/config.schema.yaml")
+check_config(config, SCHEMA, set_default=True)
 
 SRC = Path(workflow.basedir) / "src" / "motorloop"
 RUN_STEP = "../scripts/run_step.py"
@@ -172,17 +174,12 @@ def musim_controller(name):
 
 def _check_musim_controllers():
     """Each controller's env and sac blocks must pass the schema that musim.env/sac pass."""
-    schema = yaml.safe_load((Path(workflow.basedir) / "workflow/schemas/config.schema.yaml")
-                            .read_text())
-    blocks = schema["properties"]["musim"]["properties"]
+    blocks = SCHEMA["properties"]["musim"]["properties"]
     for block in ("env", "sac"):
-        validator = jsonschema.Draft202012Validator({"$defs": schema["$defs"], **blocks[block]})
+        schema = {"$defs": SCHEMA["$defs"], **blocks[block]}
         for name in MUSIM_CONTROLLERS:
-            error = jsonschema.exceptions.best_match(
-                validator.iter_errors(musim_controller(name)[block]))
-            if error is not None:
-                key = ".".join(["musim.controllers", name, block, *map(str, error.absolute_path)])
-                raise ValueError(f"config {key}: {error.message}")
+            check_config(musim_controller(name)[block], schema,
+                         f"musim.controllers.{name}.{block}")
 
 
 _check_musim_controllers()

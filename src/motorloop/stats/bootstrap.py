@@ -18,7 +18,10 @@ Definitions (SPEC P1, "Analyses and statistics"):
   groups may differ in size;
 - two-sided p = 2 x the fraction of bootstrap deltas whose sign is opposite to the observed
   delta, clipped to 1. A bootstrap delta of exactly zero counts as opposite (the conservative
-  choice), so an observed delta of zero gives p = 1.
+  choice), so an observed delta of zero gives p = 1;
+- p takes the values 0, 2 / n_boot, 4 / n_boot, ...: its resolution is ``p_min = 2 / n_boot``,
+  and p = 0 means p < p_min (no resample on the other side), not p = 0. The tables keep p as
+  computed, with ``p_min`` beside it, and print it with :func:`p_text` (``"< 0.0002"``).
 
 The helpers ``check_dataarray``, ``as_sample`` and ``make_rng`` validate inputs for the whole
 ``motorloop.stats`` package.
@@ -31,7 +34,8 @@ from collections.abc import Hashable
 import numpy as np
 import xarray as xr
 
-__all__ = ["bootstrap_mean", "bootstrap_p_value", "paired_bootstrap", "unpaired_bootstrap"]
+__all__ = ["bootstrap_mean", "bootstrap_p_value", "p_resolution", "p_text", "paired_bootstrap",
+           "unpaired_bootstrap"]
 
 _P_DEFINITION = (
     "two-sided: 2 x fraction of bootstrap deltas with sign opposite to (or equal to zero when) "
@@ -208,6 +212,45 @@ def bootstrap_p_value(boot_delta: np.ndarray, observed: np.ndarray) -> np.ndarra
     return np.minimum(2.0 * opposite, 1.0)
 
 
+def p_resolution(n_boot: int) -> float:
+    """The smallest positive p of :func:`bootstrap_p_value` with ``n_boot`` resamples.
+
+    Parameters
+    ----------
+    n_boot : int
+        Bootstrap resamples.
+
+    Returns
+    -------
+    float
+        ``min(1, 2 / n_boot)``: one resample on the other side gives p = 2 / n_boot, so a p below
+        it (p = 0) says only that p < 2 / n_boot.
+    """
+    return min(1.0, 2.0 / check_positive_int(n_boot, "n_boot"))
+
+
+def p_text(p: xr.DataArray, p_min: float) -> xr.DataArray:
+    """P-values as printed: ``"< <p_min>"`` below the resolution, else two significant digits;
+    ``""`` for NaN (a row outside the test, e.g. the reference row's Holm p).
+
+    Parameters
+    ----------
+    p : xarray.DataArray
+        P-values.
+    p_min : float
+        Their resolution (:func:`p_resolution`, or a multiple of it for corrected p-values).
+
+    Returns
+    -------
+    xarray.DataArray
+        Strings shaped like ``p``, e.g. ``"< 0.0002"``, ``"0.034"``, ``"1"``.
+    """
+    values = np.asarray(p.values, dtype=float)
+    text = np.where(values < p_min, f"< {p_min:.2g}", np.char.mod("%.2g", values))
+    text[np.isnan(values)] = ""
+    return p.copy(data=text)
+
+
 # --------------------------------------------------------------------------- xarray wrapping
 
 
@@ -255,7 +298,8 @@ def _add_delta(ds: xr.Dataset, delta: np.ndarray, boot_delta: np.ndarray,
     ci = _percentile_interval(boot_delta, confidence_level)
     p = bootstrap_p_value(boot_delta, delta)
     data = {"delta": delta, "delta_ci_low": ci[0], "delta_ci_high": ci[1], "p": p}
-    return ds.assign({k: (cell_dims, v) for k, v in data.items()})
+    return ds.assign({**{k: (cell_dims, v) for k, v in data.items()},
+                      "p_min": p_resolution(boot_delta.shape[-1])})
 
 
 def _attrs(dim: Hashable, n_boot: int, confidence_level: float, seed, **extra) -> dict:
@@ -338,7 +382,8 @@ def paired_bootstrap(values: xr.DataArray, reference: xr.DataArray, *,
     -------
     xarray.Dataset
         ``mean``, ``ci_low``, ``ci_high`` of ``values``; ``delta``, ``delta_ci_low``,
-        ``delta_ci_high`` and the two-sided bootstrap ``p`` of the paired difference.
+        ``delta_ci_high`` and the two-sided bootstrap ``p`` of the paired difference;
+        ``p_min`` (scalar), the resolution of ``p`` (:func:`p_resolution`).
 
     Raises
     ------
@@ -388,7 +433,8 @@ def unpaired_bootstrap(values: xr.DataArray, reference: xr.DataArray, *,
     -------
     xarray.Dataset
         ``mean``, ``ci_low``, ``ci_high`` of ``values``; ``delta``, ``delta_ci_low``,
-        ``delta_ci_high`` and the two-sided bootstrap ``p`` of the difference of means.
+        ``delta_ci_high`` and the two-sided bootstrap ``p`` of the difference of means;
+        ``p_min`` (scalar), the resolution of ``p`` (:func:`p_resolution`).
 
     Raises
     ------

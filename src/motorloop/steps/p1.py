@@ -423,7 +423,7 @@ def _comparisons(paths) -> dict[str, xr.Dataset]:
 
 def _monkey_block(subject, sessions, monkey_row, comparisons, rows, bootstrap):
     """Table 3 for one monkey: paired bootstrap against the Monkey row, Holm, Friedman."""
-    from motorloop.stats.bootstrap import paired_bootstrap
+    from motorloop.stats.bootstrap import p_text, paired_bootstrap
     from motorloop.stats.rank_tests import friedman, holm
 
     values = xr.DataArray(
@@ -435,6 +435,11 @@ def _monkey_block(subject, sessions, monkey_row, comparisons, rows, bootstrap):
     corrected = holm(table["p"].sel(model=list(rows)), dim="model")
     table["p_holm"] = corrected["p_holm"].reindex(model=table.model)
     table["reject_holm"] = corrected["reject"].reindex(model=table.model, fill_value=False)
+    # Holm multiplies the smallest raw p by the number of rows m, so a raw p < p_min leaves an
+    # adjusted p < m * p_min: that is the resolution of p_holm
+    table["p_holm_min"] = min(1.0, len(rows) * float(table["p_min"]))
+    table["p_text"] = p_text(table["p"], float(table["p_min"]))
+    table["p_holm_text"] = p_text(table["p_holm"], float(table["p_holm_min"]))
     test = friedman(values, treatment_dim="model", block_dim="session")
     for name in ("chi2", "p_chi2", "f_id", "p_f_id"):
         table[f"friedman_{name}"] = test[name]
@@ -464,9 +469,11 @@ def make_table3(inputs, outputs, params):
                          "two monkeys")
     table = xr.concat(blocks, dim="monkey")
     table.attrs.update(score="CC-AUC (CC1..CC10)", reference_row="monkey",
-                       p="raw two-sided paired bootstrap p; p_holm over the model rows")
+                       p="raw two-sided paired bootstrap p; p_holm over the model rows; "
+                       "p = 0 means p < p_min (p_holm < p_holm_min), as p_text and p_holm_text "
+                       "print it")
     write_table(table, outputs.csv, outputs.nc, attrs_for("make_table3", params, inputs))
-    log.info("Table 3:\n%s", table[["mean", "delta", "p", "p_holm"]].to_dataframe())
+    log.info("Table 3:\n%s", table[["mean", "delta", "p_text", "p_holm_text"]].to_dataframe())
 
 
 def _seed_scores(comparisons, names) -> np.ndarray:
@@ -477,7 +484,7 @@ def _seed_scores(comparisons, names) -> np.ndarray:
 def make_table4(inputs, outputs, params):
     """Table 4: RTT DSA per row (mean over seeds, bootstrap CI), Delta to scratch (unpaired),
     Kruskal-Wallis across the rows."""
-    from motorloop.stats.bootstrap import unpaired_bootstrap
+    from motorloop.stats.bootstrap import p_text, unpaired_bootstrap
     from motorloop.stats.rank_tests import kruskal_wallis
 
     comparisons = _comparisons(inputs)
@@ -489,12 +496,15 @@ def make_table4(inputs, outputs, params):
     table = unpaired_bootstrap(values, values.sel(row="scratch", drop=True), dim="seed",
                                **params["bootstrap"])
     test = kruskal_wallis(scores)
+    table["p_text"] = p_text(table["p"], float(table["p_min"]))
     table["kruskal_h"], table["kruskal_p"] = test["h"], test["p"]
     table["n_seeds"] = n_seeds
     table.attrs.update(score="DSA angular score vs the RTT recording (lower = more similar)",
-                       reference_row="scratch")
+                       reference_row="scratch",
+                       p="two-sided unpaired bootstrap p; p = 0 means p < p_min, as p_text "
+                       "prints it")
     write_table(table, outputs.csv, outputs.nc, attrs_for("make_table4", params, inputs))
-    log.info("Table 4:\n%s", table[["mean", "ci_low", "ci_high", "p"]].to_dataframe())
+    log.info("Table 4:\n%s", table[["mean", "ci_low", "ci_high", "p_text"]].to_dataframe())
 
 
 def make_family_table(inputs, outputs, params):
