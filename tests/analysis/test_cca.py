@@ -55,6 +55,22 @@ def test_canonical_variables_are_standardised_and_paired():
     np.testing.assert_allclose(cross, np.diag(result.r), atol=1e-10)
 
 
+def test_canonical_coefficients_are_signed_by_their_largest_entry():
+    x, y = _correlated_pair(seed=3)
+
+    result = canoncorr(x, y)
+    flipped = canoncorr(-x, -y)  # the same correlations; only the directions' sign is free
+
+    top = result.a[np.argmax(np.abs(result.a), axis=0), np.arange(4)]
+    assert np.all(top > 0)
+    np.testing.assert_allclose(flipped.r, result.r, atol=1e-12)
+    # negating x and y only negates the canonical variables; the signed coefficients stay
+    np.testing.assert_allclose(flipped.a, result.a, atol=1e-10)
+    np.testing.assert_allclose(flipped.b, result.b, atol=1e-10)
+    np.testing.assert_allclose(np.diag(np.cov(result.u.T, result.v.T)[:4, 4:]), result.r,
+                               atol=1e-10)
+
+
 def test_identical_data_give_unit_correlations_and_maximal_auc():
     data = _latent_datasets(units=(30,), noise=0.1)[0]
 

@@ -4,6 +4,7 @@ import scipy.linalg
 import xarray as xr
 
 from motorloop.analysis.jpca import (
+    canonical_plane_axes,
     fit_linear_dynamics,
     fit_r2,
     fit_skew_symmetric_dynamics,
@@ -195,6 +196,48 @@ def test_rotation_planes_rotate_counter_clockwise_at_their_frequency():
         x_axis, y_axis = basis[:, plane, 0], basis[:, plane, 1]
         np.testing.assert_allclose(generator @ x_axis, omega * y_axis, atol=1e-10)
         np.testing.assert_allclose(generator @ y_axis, -omega * x_axis, atol=1e-10)
+
+
+def _turned(basis, angles):
+    """``basis`` with each plane's axes turned in the plane by its angle (radians)."""
+    out = basis.copy()
+    for p, a in enumerate(angles):
+        turn = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+        out[:, p, :] = basis[:, p, :] @ turn
+    return out
+
+
+def test_canonical_plane_axes_do_not_depend_on_the_solvers_in_plane_turn():
+    generator = _rotation_generator([3.0, 1.0], seed=5)
+    basis, _ = rotation_planes(generator)
+    rng = np.random.default_rng(6)
+    initial = rng.normal(size=(8, 4)) * [3.0, 1.0, 2.0, 0.5]
+    components = np.linalg.qr(rng.normal(size=(12, 4)))[0].T
+
+    reference = canonical_plane_axes(basis, initial, components)
+    for angles in ([np.pi, 0.0], [0.3, -2.0], [np.pi / 2, np.pi]):
+        np.testing.assert_allclose(
+            canonical_plane_axes(_turned(basis, angles), initial, components), reference,
+            atol=1e-12)
+    # still the rotation planes of the generator, counter-clockwise
+    for plane, omega in enumerate([3.0, 1.0]):
+        x_axis, y_axis = reference[:, plane, 0], reference[:, plane, 1]
+        np.testing.assert_allclose(generator @ x_axis, omega * y_axis, atol=1e-10)
+
+
+def test_canonical_x_axis_is_along_the_initial_spread_with_a_positive_top_loading():
+    basis = np.eye(2).reshape(2, 1, 2)
+    spread = np.array([[2.0, 1.6], [-2.0, -1.6], [0.1, -0.1], [-0.1, 0.1]])  # about (5, 4)
+    components = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])  # unit loadings of the PCs
+
+    axes = canonical_plane_axes(basis, spread, components)[:, 0, :]
+
+    x_axis = axes[:, 0]
+    top_eigvec = np.linalg.eigh((spread - spread.mean(0)).T @ (spread - spread.mean(0)))[1][:, -1]
+    np.testing.assert_allclose(abs(x_axis @ top_eigvec), 1.0, atol=1e-12)
+    loadings = components.T @ x_axis  # (x1, -x0, 0): the largest is -x0, so x0 < 0
+    assert loadings[np.argmax(np.abs(loadings))] > 0
+    np.testing.assert_allclose(axes[:, 1], [-x_axis[1], x_axis[0]], atol=1e-12)  # +90 deg
 
 
 def test_rotation_planes_of_zero_matrix_have_zero_frequency():

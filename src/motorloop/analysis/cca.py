@@ -73,6 +73,12 @@ def canoncorr(x: np.ndarray, y: np.ndarray) -> CanonicalCorrelation:
     b = np.empty((y.shape[1], d))
     a[perm_x] = scipy.linalg.solve_triangular(r_x, left[:, :d]) * scale
     b[perm_y] = scipy.linalg.solve_triangular(r_y, right_t.T[:, :d]) * scale
+    # Each pair (a_k, b_k) is fixed up to a common sign that the SVD picks by CPU kernel; as
+    # scikit-learn signs principal axes, the largest |coefficient| of a_k is made positive.
+    signs = np.sign(a[np.argmax(np.abs(a), axis=0), np.arange(d)])
+    signs[signs == 0] = 1.0
+    a *= signs
+    b *= signs
     r = np.clip(singular[:d], 0.0, 1.0)
     return CanonicalCorrelation(a, b, r, x_centred @ a, y_centred @ b)
 

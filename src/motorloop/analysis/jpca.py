@@ -97,6 +97,7 @@ def jpca(
     derivative = (np.diff(states, axis=1) / dt).reshape(-1, n_pcs)
     m_skew = fit_skew_symmetric_dynamics(pre_state, derivative)
     basis, frequency = rotation_planes(m_skew)
+    basis = canonical_plane_axes(basis, states[:, 0], fit.components)
     projection = np.einsum("ctk,kpa->ctpa", states, basis)
 
     result = xr.merge([
@@ -257,6 +258,51 @@ def rotation_planes(m_skew: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     order = np.argsort(-np.asarray(frequencies), kind="stable")
     basis = np.stack([planes[p] for p in order], axis=1)
     return basis, np.asarray(frequencies)[order]
+
+
+def canonical_plane_axes(
+    basis: np.ndarray, initial_states: np.ndarray, components: np.ndarray
+) -> np.ndarray:
+    """Turn each jPC plane's axes within the plane to a position fixed by the data alone.
+
+    The invariant planes of ``M_skew`` fix each plane but not where its x axis points in it: the
+    Schur solver returns an arbitrary in-plane rotation that changes with the CPU's LAPACK
+    kernels. As in Churchland's jPCA code, the x axis is put along the largest spread of the
+    initial states (the first time of the window, over conditions) in that plane. Its sign
+    makes the largest unit loading of the axis (``components.T @ x``) positive, as scikit-learn
+    signs principal axes, and y is x turned by +90 degrees, so the counter-clockwise
+    orientation of :func:`rotation_planes` is kept.
+
+    Parameters
+    ----------
+    basis : numpy.ndarray
+        Shape ``(k, k // 2, 2)``: orthonormal (x, y) axes of each plane in PC space, x to y
+        counter-clockwise (:func:`rotation_planes`).
+    initial_states : numpy.ndarray
+        Shape ``(conditions, k)``: PC states at the first time of the window.
+    components : numpy.ndarray
+        Shape ``(k, units)``: the principal axes as rows, to sign the x axes in unit space.
+
+    Returns
+    -------
+    numpy.ndarray
+        The basis with each plane's axes turned within the plane, same shape.
+    """
+    basis = np.asarray(basis, dtype=np.float64)
+    turned = np.empty_like(basis)
+    for p in range(basis.shape[1]):
+        axes = basis[:, p, :]
+        in_plane = initial_states @ axes
+        in_plane = in_plane - in_plane.mean(axis=0)
+        # principal axis of the initial states in plane coordinates (eigh sorts ascending)
+        direction = np.linalg.eigh(in_plane.T @ in_plane)[1][:, -1]
+        x_axis = axes @ direction
+        loadings = components.T @ x_axis
+        if loadings[np.argmax(np.abs(loadings))] < 0:
+            direction = -direction
+        turn = np.array([[direction[0], -direction[1]], [direction[1], direction[0]]])
+        turned[:, p, :] = axes @ turn  # a rotation (det +1): x to y stays counter-clockwise
+    return turned
 
 
 def fit_r2(
