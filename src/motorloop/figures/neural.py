@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
-from matplotlib import colormaps
 
 from motorloop.analysis.pca import pca_project
-from motorloop.figures.style import new_figure
+from motorloop.figures.style import colour_key, index_colours, key_line, new_figure, styled
 
 
 def pca_trajectory_data(sessions: list[xr.Dataset], n_components: int = 2) -> xr.Dataset:
@@ -40,13 +39,15 @@ def pca_trajectory_data(sessions: list[xr.Dataset], n_components: int = 2) -> xr
     return out
 
 
+@styled
 def plot_pca_trajectories(data: xr.Dataset):
-    """One panel per session, rows by subject: PC1 vs PC2, one line per condition."""
+    """One panel per session, rows by subject: PC1 vs PC2, one line per condition (the same
+    colour for a condition index in every session, keyed by a colour bar)."""
     subjects = list(dict.fromkeys(data["subject"].values.tolist()))
     per_subject = [data.session.values[data["subject"].values == s] for s in subjects]
     n_cols = max(len(s) for s in per_subject)
-    fig, axes = new_figure(len(subjects), n_cols)
-    cmap = colormaps["hsv"]
+    fig, axes = new_figure(len(subjects), n_cols, panel_size=(2.8, 2.6))
+    colours = index_colours(data.sizes["condition"], "hsv", cyclic=True)
     for row, names in enumerate(per_subject):
         for col in range(n_cols):
             ax = axes[row, col]
@@ -54,14 +55,16 @@ def plot_pca_trajectories(data: xr.Dataset):
                 ax.set_axis_off()
                 continue
             traj = data["trajectory"].sel(session=names[col])
-            conditions = traj.condition.values[~np.isnan(traj.isel(time=0, pc=0).values)]
-            for k, condition in enumerate(conditions):
-                xy = traj.sel(condition=condition).values
-                color = cmap(k / max(len(conditions), 1))
-                ax.plot(xy[:, 0], xy[:, 1], color=color)
-                ax.plot(xy[0, 0], xy[0, 1], "o", color=color, markersize=2)
+            present = np.flatnonzero(~np.isnan(traj.isel(time=0, pc=0).values))
+            for k in present:
+                xy = traj.isel(condition=k).values
+                ax.plot(xy[:, 0], xy[:, 1], color=colours[k])
+                ax.plot(xy[0, 0], xy[0, 1], "o", color=colours[k], markersize=2)
             evr = data["explained_variance_ratio"].sel(session=names[col]).values
             ax.set_title(f"{names[col]}")
-            ax.set_xlabel(f"PC1 ({100 * evr[0]:.0f}%)")
-            ax.set_ylabel(f"PC2 ({100 * evr[1]:.0f}%)")
+            ax.set_xlabel(f"PC1 (a.u., {100 * evr[0]:.0f} % of variance)")
+            ax.set_ylabel(f"PC2 (a.u., {100 * evr[1]:.0f} % of variance)")
+    colour_key(axes, colours, data.condition.values + 1, "condition")
+    fig.legend(handles=[key_line("start", color="k", marker="o", ms=2, ls="none")],
+               loc="outside lower right")
     return fig

@@ -7,15 +7,20 @@ Inputs are the artifacts of the P1 rules: behaviour (``evaluate_behaviour``), ac
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 import xarray as xr
-from matplotlib import colormaps
 
 from motorloop.analysis.pca import pca_project
-from motorloop.figures.style import grouped_bars, new_figure
+from motorloop.figures.style import (REFERENCE_COLOUR, banded_figure, category_ticks,
+                                     colour_key, grouped_bars, index_colours, key_line,
+                                     legend_outside, new_figure, score_limits, styled)
+from motorloop.stats.bootstrap import bootstrap_mean
 
 N_EXAMPLE_REACHES = 24
 N_EXAMPLE_UNITS = 4
+HAND_COLOUR, TARGET_COLOUR = "tab:blue", "tab:red"
 
 
 def _test_set(behaviour: xr.Dataset, name: str) -> xr.Dataset:
@@ -89,75 +94,145 @@ def fig3_data(behaviours: dict[str, xr.Dataset], activity: xr.Dataset,
                "pc2": [1, 2]}).rename({"condition": "example"})
 
 
-def _draw_paths(ax, data, prefix="", n=None, color_by_index=True):
-    pos = data[f"{prefix}hand_pos"].values
-    ref = data[f"{prefix}reference_pos"].values
-    cmap = colormaps["viridis"]
-    count = pos.shape[0] if n is None else min(n, pos.shape[0])
-    for k in range(count):
-        color = cmap(k / max(count - 1, 1)) if color_by_index else "k"
-        ax.plot(100 * ref[k, :, 0], 100 * ref[k, :, 1], color="0.7", lw=0.6)
-        ax.plot(100 * pos[k, :, 0], 100 * pos[k, :, 1], color=color, lw=0.8)
-    targets = data[f"{prefix}targets"].values[:count].reshape(-1, 2)
-    ax.plot(100 * targets[:, 0], 100 * targets[:, 1], "o", ms=2, color="tab:red")
-    ax.set_aspect("equal")
+def _draw_paths(ax, data, prefix="", colours=None):
+    """Hand paths over their minimum-jerk references (grey) and targets (red), in cm; one
+    colour per path where ``colours`` is given (keyed by the caller), else one for all."""
+    pos = 100 * data[f"{prefix}hand_pos"].values
+    ref = 100 * data[f"{prefix}reference_pos"].values
+    for k in range(pos.shape[0]):
+        ax.plot(ref[k, :, 0], ref[k, :, 1], color=REFERENCE_COLOUR, lw=0.6)
+        ax.plot(pos[k, :, 0], pos[k, :, 1], lw=0.8,
+                color=HAND_COLOUR if colours is None else colours[k])
+    targets = 100 * data[f"{prefix}targets"].values.reshape(-1, 2)
+    ax.plot(targets[:, 0], targets[:, 1], "o", ms=2, color=TARGET_COLOUR)
+    ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("x (cm)")
     ax.set_ylabel("y (cm)")
+    legend_outside(ax, handles=[
+        key_line("hand", color=HAND_COLOUR if colours is None else "k"),
+        key_line("minimum-jerk\nreference", color=REFERENCE_COLOUR),
+        key_line("target", color=TARGET_COLOUR, marker="o", ms=2, ls="none")])
 
 
 def _draw_cc_curves(ax, data):
-    """Mean canonical-correlation curve per model."""
+    """Mean canonical-correlation curve per model, keyed beside the axes."""
     for model in data.model.values:
         ax.plot(data.cc.values, data["cc_curve"].sel(model=model), "o-", ms=2, label=str(model))
     ax.set_xlabel("canonical component")
-    ax.set_ylabel("correlation")
-    ax.legend(fontsize=6, frameon=False)
+    ax.set_ylabel("canonical correlation")
+    legend_outside(ax)
 
 
+def _draw_co_states(ax, states, time, title):
+    """Trajectories (condition, time, 2) coloured by CO condition, dotted before movement
+    onset; the condition colours are keyed by a colour bar."""
+    colours = index_colours(states.shape[0], "hsv", cyclic=True)
+    for k, colour in enumerate(colours):
+        ax.plot(states[k, time < 0, 0], states[k, time < 0, 1], color=colour, ls=":")
+        ax.plot(states[k, time >= 0, 0], states[k, time >= 0, 1], color=colour)
+    ax.set_title(title)
+    colour_key(ax, colours, np.arange(1, len(colours) + 1), "CO condition", location="bottom")
+    legend_outside(ax, handles=[key_line("preparation\n(before onset)", color="k", ls=":"),
+                                key_line("execution", color="k")])
+
+
+@styled
 def plot_fig3(data: xr.Dataset):
-    """Fig. 3: reaches, tracking and endpoint error per density and test set, PCA."""
-    fig, axes = new_figure(1, 5)
+    """Fig. 3: grid reaches of the densest model, variance of its CO states and their top
+    PCs (top); endpoint error and path and velocity correlation per density and test set."""
+    fig, axes = new_figure(2, 3, panel_size=(3.2, 2.6))
     _draw_paths(axes[0, 0], data, prefix="example_")
-    axes[0, 0].set_title(f"{data.model.values[0]}: grid reaches")
-    sets = data.test_set.values
-    grouped_bars(axes[0, 1], data["endpoint_error_cm"].values.T, sets, data.model.values,
-                  "median endpoint error (cm)")
-    grouped_bars(axes[0, 2], data["trajectory_cc"].values.T, sets, data.model.values,
-                  "median path correlation")
-    axes[0, 2].set_ylim(min(0.0, float(np.nanmin(data["trajectory_cc"]))), 1.0)
+    axes[0, 0].set_title(f"grid reaches ({data.model.values[0]})")
+    ax = axes[0, 1]
     for epoch in data.epoch.values:
-        axes[0, 3].plot(data.pc.values, data["cumulative_variance"].sel(epoch=epoch), "o-",
-                        ms=2, label=str(epoch))
-    axes[0, 3].axhline(0.9, color="0.6", ls="--", lw=0.6)
-    axes[0, 3].set_xlabel("PCs")
-    axes[0, 3].set_ylabel("cumulative variance")
-    axes[0, 3].legend(fontsize=6, frameon=False)
-    traj = data["pc_trajectory"].values
-    cmap = colormaps["hsv"]
-    t = data.time.values
-    for k in range(traj.shape[0]):
-        color = cmap(k / traj.shape[0])
-        axes[0, 4].plot(traj[k, t < 0, 0], traj[k, t < 0, 1], color=color, ls=":")
-        axes[0, 4].plot(traj[k, t >= 0, 0], traj[k, t >= 0, 1], color=color)
-    axes[0, 4].set_title("CO states (dotted: preparation)")
-    axes[0, 4].set_xlabel("PC1")
-    axes[0, 4].set_ylabel("PC2")
+        ax.plot(data.pc.values, data["cumulative_variance"].sel(epoch=epoch), "o-", ms=2,
+                label=str(epoch))
+    ax.axhline(0.9, color=REFERENCE_COLOUR, ls="--", lw=0.6, label="90 %")
+    ax.set_xlabel("number of PCs")
+    ax.set_ylabel("cumulative variance explained")
+    ax.set_title("CO states")
+    legend_outside(ax)
+    _draw_co_states(axes[0, 2], data["pc_trajectory"].values, data.time.values,
+                    "CO states, top 2 PCs")
+    axes[0, 2].set_xlabel("PC1 (a.u.)")
+    axes[0, 2].set_ylabel("PC2 (a.u.)")
+    sets, models = data.test_set.values, data.model.values
+    bars = [("endpoint_error_cm", "median endpoint error (cm)"),
+            ("trajectory_cc", "median path correlation"),
+            ("velocity_cc", "median velocity correlation")]
+    for ax, (name, ylabel) in zip(axes[1], bars):
+        grouped_bars(ax, data[name].values.T, sets, models, ylabel,
+                     legend=name == bars[-1][0])
+        if name != "endpoint_error_cm":
+            score_limits(ax, data[name].values)
     return fig
 
 
 # ----------------------------------------------------------------------------------- Fig 4
 
 
+def _table3_auc(comparisons: dict[str, xr.Dataset], monkey_auc: dict[str, np.ndarray],
+                bootstrap: Mapping) -> xr.Dataset:
+    """Table 3's CC-AUC means and bootstrap CIs per row (the monkey row, then each model) and
+    monkey. The rows are stacked over the monkey's sessions as Table 3 stacks them and
+    resampled with the same settings, so the draws, and the intervals, are the table's."""
+    first = next(iter(comparisons.values()))
+    rows = ["monkey", *comparisons]
+    cells = []
+    for subject in sorted(monkey_auc):
+        sessions = sorted(first["session"].values[first["subject"].values == subject])
+        if len(sessions) != len(monkey_auc[subject]):
+            raise ValueError(f"monkey {subject}: {len(monkey_auc[subject])} monkey-row AUCs for "
+                             f"{len(sessions)} compared sessions")
+        values = xr.DataArray(
+            np.stack([monkey_auc[subject], *(comparisons[m]["score"].sel(session=sessions).values
+                                             for m in comparisons)]),
+            dims=("table_row", "session"), coords={"table_row": rows, "session": sessions})
+        cells.append(bootstrap_mean(values, dim="session", **bootstrap)[
+            ["mean", "ci_low", "ci_high"]].expand_dims(subject=[subject]))
+    table = xr.concat(cells, dim="subject", combine_attrs="override")
+    for bound in ("ci_low", "ci_high"):
+        table[bound].attrs["confidence_level"] = table.attrs["confidence_level"]
+    table.attrs = {}
+    return table.rename(mean="auc_mean", ci_low="auc_ci_low", ci_high="auc_ci_high")
+
+
 def fig4_data(behaviour: xr.Dataset, activity: xr.Dataset, jpca: xr.Dataset,
-              comparisons: dict[str, xr.Dataset], monkey_auc: dict[str, np.ndarray]) -> xr.Dataset:
+              comparisons: dict[str, xr.Dataset], monkey_auc: dict[str, np.ndarray],
+              bootstrap: Mapping | None = None) -> xr.Dataset:
     """CO zero-shot reaches and single units of SR Dense, its top jPC plane, CCA curves and
-    AUCs of the Table 3 models (and the monkey-vs-monkey AUCs per monkey)."""
+    AUCs of the Table 3 models, and Table 3's CC-AUC means with their bootstrap CIs.
+
+    Parameters
+    ----------
+    behaviour, activity : xarray.Dataset
+        SR Dense's behaviour and activity artifacts.
+    jpca : xarray.Dataset
+        The jPCA of its activity.
+    comparisons : dict
+        Model name -> CCA comparison with every recorded session (the Table 3 rows, in order).
+    monkey_auc : dict
+        Monkey -> the monkey row of Table 3: each of its sessions' mean AUC against the other
+        monkey's, sessions in sorted order.
+    bootstrap : mapping, optional
+        Options of :func:`motorloop.stats.bootstrap.bootstrap_mean` (``n_boot``,
+        ``confidence_level``, ``seed``): Table 3's, ``analysis.bootstrap`` of the config.
+        Default: config.yaml's (10 000 resamples, 95 %, seed 0).
+
+    Returns
+    -------
+    xarray.Dataset
+        Paths (``co_*``), ``unit_rates``, ``jpc_projection``, ``jpc_variance``, ``cc_curve``,
+        ``auc`` (model, session_index), ``monkey_auc`` (subject, session_index_monkey) and
+        ``auc_mean``, ``auc_ci_low``, ``auc_ci_high`` (subject, table_row).
+    """
     co = _paths(_test_set(behaviour, "co"))
     co = co.assign_coords(condition=np.arange(co.sizes["condition"]))
     rates = activity["rates"]
     units = np.linspace(0, rates.sizes["unit"] - 1, N_EXAMPLE_UNITS).round().astype(int)
     cc = _cc_summary(comparisons)
     subjects = sorted(monkey_auc)
+    table = _table3_auc(comparisons, monkey_auc, {"seed": 0} if bootstrap is None else bootstrap)
     return xr.Dataset({
         **{f"co_{k}": v for k, v in co.data_vars.items()},
         "unit_rates": (("condition_co", "time", "example_unit"),
@@ -168,38 +243,51 @@ def fig4_data(behaviour: xr.Dataset, activity: xr.Dataset, jpca: xr.Dataset,
         **cc.data_vars,
         "monkey_auc": (("subject", "session_index_monkey"),
                        _padded([monkey_auc[s] for s in subjects])),
+        **table.data_vars,
     }, coords={"time": rates["time"].values, "jpc_time": jpca["time"].values,
                "example_unit": units, "model": cc.model.values, "cc": cc.cc.values,
-               "subject": subjects, "plane_axis": jpca["plane_axis"].values}).rename(
-        {"condition": "co_condition"})
+               "subject": subjects, "plane_axis": jpca["plane_axis"].values,
+               "table_row": table.table_row.values}).rename({"condition": "co_condition"})
 
 
+@styled
 def plot_fig4(data: xr.Dataset):
-    """Fig. 4: CO zero-shot reaches, unit profiles, jPCA rotations, CCA curves and AUCs."""
-    fig, axes = new_figure(1, 5)
-    _draw_paths(axes[0, 0], data, prefix="co_")
-    axes[0, 0].set_title("CO zero-shot (SR Dense)")
+    """Fig. 4: CO zero-shot reaches, unit profiles and jPCA rotations of SR Dense (top); CCA
+    curves and Table 3's CC-AUCs with their bootstrap CIs (bottom)."""
+    fig, (top, bottom) = banded_figure([(1, 3), (1, 2)], panel_size=(3.2, 2.6))
+    _draw_paths(top[0, 0], data, prefix="co_")
+    top[0, 0].set_title("CO zero-shot (SR Dense)")
     t = data.time.values
-    cmap = colormaps["hsv"]
     n_cond = data.sizes["condition_co"]
-    for j, unit in enumerate(data.example_unit.values):
-        for k in range(n_cond):
-            axes[0, 1].plot(t, data["unit_rates"].values[k, :, j] + 2.0 * j,
-                            color=cmap(k / n_cond), lw=0.6)
-    axes[0, 1].set_xlabel("time from onset (s)")
-    axes[0, 1].set_title("single units")
+    colours = index_colours(n_cond, "hsv", cyclic=True)
+    ax = top[0, 1]
+    offsets = 2.0 * np.arange(data.sizes["example_unit"])
+    for j, offset in enumerate(offsets):
+        for k, colour in enumerate(colours):
+            ax.plot(t, data["unit_rates"].values[k, :, j] + offset, color=colour, lw=0.6)
+    ax.set_yticks(offsets, [f"unit {u}" for u in data.example_unit.values])
+    ax.set_xlabel("time from movement onset (s)")
+    ax.set_ylabel("activity (a.u.), units stacked")
+    ax.set_title("single units")
+    ax = top[0, 2]
     proj = data["jpc_projection"].values
-    for k in range(proj.shape[0]):
-        axes[0, 2].plot(proj[k, :, 0], proj[k, :, 1], color=cmap(k / n_cond))
-        axes[0, 2].plot(proj[k, 0, 0], proj[k, 0, 1], "o", ms=2, color=cmap(k / n_cond))
-    axes[0, 2].set_title(f"jPC1 ({100 * float(data['jpc_variance']):.0f}% var.)")
-    _draw_cc_curves(axes[0, 3], data)
-    means = [float(np.nanmean(data["monkey_auc"].sel(subject=s))) for s in data.subject.values]
-    labels = [f"monkey {s}" for s in data.subject.values] + list(data.model.values)
-    values = means + [float(np.nanmean(data["auc"].sel(model=m))) for m in data.model.values]
-    axes[0, 4].bar(np.arange(len(values)), values, color="0.5")
-    axes[0, 4].set_xticks(np.arange(len(values)), labels, rotation=60)
-    axes[0, 4].set_ylabel("CC-AUC")
+    for k, colour in enumerate(colours):
+        ax.plot(proj[k, :, 0], proj[k, :, 1], color=colour)
+        ax.plot(proj[k, 0, 0], proj[k, 0, 1], "o", ms=2, color=colour)
+    ax.set_xlabel("jPC1 (a.u.)")
+    ax.set_ylabel("jPC2 (a.u.)")
+    ax.set_title(f"jPC plane 1 ({100 * float(data['jpc_variance']):.1f} % of variance)")
+    colour_key(ax, colours, np.arange(1, n_cond + 1), "CO condition", location="bottom")
+    legend_outside(ax, handles=[key_line("start", color="k", marker="o", ms=2, ls="none")])
+    _draw_cc_curves(bottom[0, 0], data)
+    rows = data.table_row.values
+    level = float(data["auc_ci_low"].attrs["confidence_level"])
+    labels = ["monkey vs\nother monkey", *rows[1:]]
+    ci = np.stack([data["auc_ci_low"].transpose("table_row", "subject").values,
+                   data["auc_ci_high"].transpose("table_row", "subject").values])
+    grouped_bars(bottom[0, 1], data["auc_mean"].transpose("table_row", "subject").values,
+                 labels, [f"monkey {s}" for s in data.subject.values],
+                 f"CC-AUC, mean and {100 * level:g} % CI", errors=ci)
     return fig
 
 
@@ -217,17 +305,19 @@ def fig5_data(comparisons: dict[str, xr.Dataset], sizes: list[int]) -> xr.Datase
                               "subject": ("session", subject), "model": ("n_units", names)})
 
 
+@styled
 def plot_fig5(data: xr.Dataset):
-    """Fig. 5: CC-AUC against model size, one line per monkey (mean over its sessions)."""
-    fig, axes = new_figure(1, 1)
+    """Fig. 5: CC-AUC against model size, one line per monkey (mean and SD over its
+    sessions)."""
+    fig, axes = new_figure(1, 1, panel_size=(3.2, 2.6))
     ax = axes[0, 0]
     for subject in np.unique(data["subject"].values):
         sel = data["auc"].isel(session=np.flatnonzero(data["subject"].values == subject))
         ax.errorbar(data.n_units.values, sel.mean("session"), yerr=sel.std("session"), fmt="o-",
                     ms=3, capsize=2, label=f"vs monkey {subject}")
     ax.set_xlabel("RNN units N")
-    ax.set_ylabel("CC-AUC")
-    ax.legend(fontsize=6, frameon=False)
+    ax.set_ylabel("CC-AUC (mean ± SD over sessions)")
+    legend_outside(ax)
     return fig
 
 
@@ -247,15 +337,24 @@ def reach_data(behaviour: xr.Dataset, test_set: str, n: int) -> xr.Dataset:
                      ).assign_coords(time_s=("step", dt * (ds["step"].values + 1)))
 
 
-def _draw_speeds(ax, data):
+def _draw_speeds(ax, data, colours):
+    """Hand speed (one colour per example) over the minimum-jerk references' (grey)."""
     t = data["time_s"].values
-    cmap = colormaps["viridis"]
-    n = data.sizes["condition"]
-    for k in range(n):
-        ax.plot(t, data["reference_speed"].values[k], color="0.7", lw=0.6)
-        ax.plot(t, data["speed"].values[k], color=cmap(k / max(n - 1, 1)), lw=0.8)
+    for k, colour in enumerate(colours):
+        ax.plot(t, data["reference_speed"].values[k], color=REFERENCE_COLOUR, lw=0.6)
+        ax.plot(t, data["speed"].values[k], color=colour, lw=0.8)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("hand speed (m/s)")
+
+
+def _draw_examples(axes, data, title):
+    """Example paths and their speed profiles, one colour per example, keyed by a colour bar
+    beside the speeds."""
+    colours = index_colours(data.sizes["condition"])
+    _draw_paths(axes[0], data, colours=colours)
+    axes[0].set_title(title)
+    _draw_speeds(axes[1], data, colours)
+    colour_key(axes[1], colours, np.arange(1, len(colours) + 1), "example")
 
 
 def fig6_data(behaviour: xr.Dataset, n: int = 4) -> xr.Dataset:
@@ -263,12 +362,11 @@ def fig6_data(behaviour: xr.Dataset, n: int = 4) -> xr.Dataset:
     return reach_data(behaviour, "rtt", n)
 
 
+@styled
 def plot_fig6(data: xr.Dataset):
-    """Fig. 6: RTT trajectories and velocity profiles (grey: minimum-jerk references)."""
-    fig, axes = new_figure(1, 2)
-    _draw_paths(axes[0, 0], data)
-    axes[0, 0].set_title("random target touch")
-    _draw_speeds(axes[0, 1], data)
+    """Fig. 6: RTT trajectories and velocity profiles against the minimum-jerk references."""
+    fig, axes = new_figure(1, 2, panel_size=(3.4, 2.6))
+    _draw_examples(axes[0], data, "random target touch")
     return fig
 
 
@@ -280,15 +378,15 @@ def fig7_data(behaviour: xr.Dataset, comparisons: dict[str, xr.Dataset],
     return xr.merge([reaches, cc])
 
 
+@styled
 def plot_fig7(data: xr.Dataset):
-    """Fig. 7: DR trajectories, velocity profiles, CCA curves and AUCs."""
-    fig, axes = new_figure(1, 4)
-    _draw_paths(axes[0, 0], data)
-    axes[0, 0].set_title("double reach")
-    _draw_speeds(axes[0, 1], data)
-    _draw_cc_curves(axes[0, 2], data)
+    """Fig. 7: DR trajectories and velocity profiles (top), CCA curves and AUCs (bottom)."""
+    fig, axes = new_figure(2, 2, panel_size=(3.4, 2.6))
+    _draw_examples(axes[0], data, "double reach")
+    _draw_cc_curves(axes[1, 0], data)
     auc = data["auc"].mean("session_index").values
-    axes[0, 3].bar(np.arange(auc.size), auc, color="0.5")
-    axes[0, 3].set_xticks(np.arange(auc.size), data.model.values, rotation=60)
-    axes[0, 3].set_ylabel("CC-AUC vs DR recording")
+    ax = axes[1, 1]
+    ax.bar(np.arange(auc.size), auc, color="0.5")
+    category_ticks(ax, np.arange(auc.size), data.model.values)
+    ax.set_ylabel("CC-AUC vs DR sessions (mean)")
     return fig

@@ -13,9 +13,10 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import xarray as xr
-from matplotlib import colormaps
 
-from motorloop.figures.style import grouped_bars, new_figure
+from motorloop.figures.style import (REFERENCE_COLOUR, colour_key, grouped_bars,
+                                     index_colours, key_line, legend_outside, new_figure,
+                                     score_limits, styled)
 from motorloop.tasks.cycling import SPLITS
 
 KINEMATIC_SCORES = ("trained", "hold_still", "untrained")
@@ -86,7 +87,8 @@ def fig2_data(activity: xr.Dataset, recordings: xr.Dataset, kinematics: pd.DataF
     -------
     xarray.Dataset
         ``hand_recorded``, ``hand_simulated`` (condition, time, channel), ``speed_hz`` and
-        ``split`` (condition); ``kinematic_mse`` (kinematic_split, controller); ``cca_r2`` and ``lra_r2`` (split, model of that analysis);
+        ``split`` (condition); ``kinematic_mse`` (kinematic_split, controller); ``cca_r2``
+        and ``lra_r2`` (split, model of that analysis);
         ``jpc_projection`` (source, window_ms, condition, jpc_time, plane_axis),
         ``angle_density`` (source, window_ms, angle_bin) and the pooled fits' ``jpc1_variance``,
         ``pc_variance``, ``angle_mean`` (source, window_ms); ``ellipse_projection`` (source,
@@ -103,80 +105,89 @@ def fig2_data(activity: xr.Dataset, recordings: xr.Dataset, kinematics: pd.DataF
 # ---------------------------------------------------------------------------------- drawing
 
 
-def _speed_colours(data: xr.Dataset) -> list:
-    n = data.sizes["condition"]
-    cmap = colormaps["viridis"]
-    return [cmap(k / max(n - 1, 1)) for k in range(n)]
+def _speed_key(data: xr.Dataset) -> list[str]:
+    """Colour-key labels of the conditions: speed and split."""
+    return [f"{float(speed):g} Hz ({split})"
+            for speed, split in zip(data["speed_hz"].values, data["split"].values)]
 
 
-def _draw_hands(ax, data: xr.Dataset) -> None:
+def _draw_hands(ax, data: xr.Dataset, colours) -> None:
     """Hand x against time per speed, stacked, recorded (dashed) under simulated."""
     t = data["time"].values
     recorded, simulated = data["hand_recorded"].values, data["hand_simulated"].values
     step = 1.2 * float(np.ptp(recorded[..., 0])) or 1.0
-    for k, colour in enumerate(_speed_colours(data)):
+    for k, colour in enumerate(colours):
         ax.plot(t, recorded[k, :, 0] + k * step, color="k", ls="--", lw=0.6)
         ax.plot(t, simulated[k, :, 0] + k * step, color=colour, lw=0.8)
-        ax.text(t[-1], k * step, f" {float(data['speed_hz'][k]):g} Hz {data['split'].values[k]}",
-                fontsize=5, va="center")
-    ax.set_xlabel("time from onset (s)")
-    ax.set_yticks([])
-    ax.set_title("hand x: recorded (--), µSim")
+    units = data["hand_recorded"].attrs.get("units", "a.u.")
+    # the traces are offset, so the y values are not positions: a scale bar gives the size
+    ax.set_yticks([0.0, step / 1.2], ["0", f"{step / 1.2:.0f}"])
+    ax.set_ylabel(f"hand x ({units}), one trace per speed")
+    ax.set_xlabel("time from movement onset (s)")
+    ax.set_title("hand x: recorded and µSim")
+    legend_outside(ax, handles=[key_line("recorded", color="k", ls="--", lw=0.6),
+                                key_line("µSim", color="0.4")])
 
 
 def _draw_neural_fit(ax, data: xr.Dataset, short: str, ylabel: str) -> None:
     grouped_bars(ax, data[f"{short}_r2"].values, data[f"{short}_split"].values,
                  data[f"{short}_model"].values, ylabel)
-    ax.set_ylim(min(0.0, float(np.nanmin(data[f"{short}_r2"]))), 1.0)
+    score_limits(ax, data[f"{short}_r2"].values)
 
 
-def _draw_jpc_plane(ax, data: xr.Dataset, source, window) -> None:
+def _draw_jpc_plane(ax, data: xr.Dataset, source, window, colours) -> None:
     projection = data["jpc_projection"].sel(source=source, window_ms=window).values
-    for k, colour in enumerate(_speed_colours(data)):
+    for k, colour in enumerate(colours):
         path = projection[k][np.isfinite(projection[k, :, 0])]
         ax.plot(path[:, 0], path[:, 1], color=colour)
         ax.plot(path[0, 0], path[0, 1], "o", ms=2, color=colour)
     share = float(data["jpc1_variance"].sel(source=source, window_ms=window))
-    ax.set_title(f"{source}, {window:g} ms\njPC1 {100 * share:.0f}% of variance")
-    ax.set_xlabel("jPC1")
-    ax.set_ylabel("jPC2")
+    ax.set_title(f"{source}, {window:g} ms\njPC1 {100 * share:.0f} % of variance")
+    ax.set_xlabel("jPC1 (a.u.)")
+    ax.set_ylabel("jPC2 (a.u.)")
 
 
-def _draw_angles(ax, data: xr.Dataset, window) -> None:
+def _draw_angles(ax, data: xr.Dataset, window, legend: bool) -> None:
     centres = data["angle_bin"].values
     for source in data["source"].values:
         density = data["angle_density"].sel(source=source, window_ms=window).values
         ax.step(centres, density, where="mid", label=str(source))
-    ax.axvline(np.pi / 2, color="0.6", ls="--", lw=0.6)
-    ax.set_xlabel("angle state vs derivative (rad)")
-    ax.set_ylabel("density")
+    ax.axvline(np.pi / 2, color=REFERENCE_COLOUR, ls="--", lw=0.6, label="π/2")
+    ax.set_xlabel("angle, state vs derivative (rad)")
+    ax.set_ylabel("density (1/rad)")
     ax.set_title(f"{window:g} ms from onset")
-    ax.legend(fontsize=6, frameon=False)
+    if legend:
+        legend_outside(ax)
 
 
-def _draw_ellipses(fig, slot, data: xr.Dataset, source) -> None:
+def _draw_ellipses(fig, slot, data: xr.Dataset, source, colours) -> None:
     """The cycle-averaged loops in (plane x, plane y, speed axis), one colour per speed."""
     spec = slot.get_subplotspec()
     slot.remove()
     ax = fig.add_subplot(spec, projection="3d")
     projection = data["ellipse_projection"].sel(source=source).values
-    for k, colour in enumerate(_speed_colours(data)):
+    for k, colour in enumerate(colours):
         loop = np.vstack([projection[k], projection[k, :1]])  # closed: a cycle
         ax.plot(loop[:, 0], loop[:, 1], loop[:, 2], color=colour)
-    ax.set_xlabel("plane x", fontsize=6)
-    ax.set_ylabel("plane y", fontsize=6)
-    ax.set_zlabel("speed axis", fontsize=6)
-    ax.tick_params(labelsize=5)
+    # projections in arbitrary units: the grid shows the shape, tick values would only crowd
+    # the small 3-D panel
+    for axis, label in ((ax.xaxis, "plane x"), (ax.yaxis, "plane y"), (ax.zaxis, "speed")):
+        axis.set_ticklabels([])
+        axis.set_label_text(f"{label} (a.u.)")
+        axis.labelpad = -12
+    ax.view_init(elev=25, azim=-30)  # plane y's label clear of the speed axis's
     ax.set_title(f"{source}: speed R² {float(data['speed_r2'].sel(source=source)):.2f}")
 
 
+@styled
 def plot_fig2(data: xr.Dataset):
     """Fig. 2: hand paths, kinematic MSE, CCA and LRA R², jPC planes, angle distributions and
     stacked ellipses of µSim and the recorded neurons."""
     sources, windows = data["source"].values, data["window_ms"].values
     n_cols = max(4, sources.size * windows.size, windows.size + sources.size)
-    fig, axes = new_figure(3, n_cols)
-    _draw_hands(axes[0, 0], data)
+    fig, axes = new_figure(3, n_cols, panel_size=(3.0, 2.6))
+    colours = index_colours(data.sizes["condition"])
+    _draw_hands(axes[0, 0], data, colours)
     grouped_bars(axes[0, 1], data["kinematic_mse"].values, data["kinematic_split"].values,
                  data["controller"].values, "kinematic MSE (cm²)")
     axes[0, 1].set_yscale("log")
@@ -184,11 +195,14 @@ def plot_fig2(data: xr.Dataset):
     _draw_neural_fit(axes[0, 3], data, "lra", "LRA R² (held-out speed)")
     panels = [(s, w) for w in windows for s in sources]
     for ax, (source, window) in zip(axes[1], panels):
-        _draw_jpc_plane(ax, data, source, window)
-    for ax, window in zip(axes[2], windows):
-        _draw_angles(ax, data, window)
+        _draw_jpc_plane(ax, data, source, window, colours)
+    colour_key(axes[1, :len(panels)], colours, _speed_key(data), "cycling speed")
+    legend_outside(axes[1, len(panels) - 1], handles=[
+        key_line("start", color="k", marker="o", ms=2, ls="none")])
+    for j, window in enumerate(windows):
+        _draw_angles(axes[2, j], data, window, legend=j == windows.size - 1)
     for slot, source in zip(axes[2, windows.size:], sources):
-        _draw_ellipses(fig, slot, data, source)
+        _draw_ellipses(fig, slot, data, source, colours)
     for ax in [*axes[0, 4:], *axes[1, len(panels):], *axes[2, windows.size + sources.size:]]:
         ax.axis("off")
     return fig

@@ -15,7 +15,8 @@ import pandas as pd
 import xarray as xr
 from matplotlib import colormaps
 
-from motorloop.figures.style import new_figure
+from motorloop.figures.style import (banded_figure, category_ticks, colour_key, index_colours,
+                                     key_line, legend_outside, styled)
 
 # state-derivative angle histogram: 24 bins of 15 degrees over (-pi, pi]
 ANGLE_EDGES = np.linspace(-np.pi, np.pi, 25)
@@ -106,21 +107,21 @@ def fig4_data(activity: xr.Dataset, table: pd.DataFrame, fits: Mapping,
                "angle": 0.5 * (ANGLE_EDGES[1:] + ANGLE_EDGES[:-1])})
 
 
-def _colours(n: int) -> list:
-    cmap = colormaps["tab10"]
-    return [cmap(k % 10) for k in range(n)]
-
-
-def _draw_paths(ax, data: xr.Dataset, k: int) -> None:
+def _draw_paths(ax, data: xr.Dataset, k: int, colours) -> None:
     target = data["target"].values[k]
     ax.plot(target[:, 0], target[:, 1], color="k", lw=2.0, alpha=0.3, label="target")
-    for name, colour in zip(data.ablation.values, _colours(data.sizes["ablation"])):
+    for name, colour in zip(data.ablation.values, colours):
         hand = data["hand"].sel(ablation=name).values[k]
         ax.plot(hand[:, 0], hand[:, 1], color=colour, lw=0.8, label=name)
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x (cm)")
-    ax.set_ylabel("y (cm)")
+    ax.set_xlabel("hand x (cm)")
+    ax.set_ylabel("hand y (cm)")
     ax.set_title(f"hand paths, {float(data.example.values[k]):g} Hz")
+
+
+def _greys(n: int) -> list:
+    """Grey levels for the members of a bar group (splits or windows), light to dark."""
+    return [colormaps["Greys"](0.35 + 0.5 * j / max(n - 1, 1)) for j in range(n)]
 
 
 def _grouped_bars(ax, values: xr.DataArray, group: str, label) -> None:
@@ -128,75 +129,77 @@ def _grouped_bars(ax, values: xr.DataArray, group: str, label) -> None:
     n_groups = values.sizes[group]
     step = 0.8 / n_groups
     x = np.arange(values.sizes["ablation"])
-    for j, key in enumerate(values[group].values):
+    for j, (key, colour) in enumerate(zip(values[group].values, _greys(n_groups))):
         ax.bar(x + (j - (n_groups - 1) / 2) * step, values.sel({group: key}).values, step,
-               label=label(key), color=colormaps["Greys"](0.35 + 0.5 * j / max(n_groups - 1, 1)))
-    ax.set_xticks(x, values.ablation.values, rotation=60)
-    ax.legend(fontsize=6, frameon=False)
+               label=label(key), color=colour)
+    category_ticks(ax, x, values.ablation.values)
 
 
-def _draw_jpc(ax, data: xr.Dataset, name: str, window) -> None:
+def _draw_jpc(ax, data: xr.Dataset, name: str, window, colours) -> None:
     proj = data["jpc_projection"].sel(ablation=name, window_ms=window).values
-    cmap = colormaps["viridis"]
-    n = proj.shape[0]
-    for c in range(n):
-        ax.plot(proj[c, :, 0], proj[c, :, 1], color=cmap(c / max(n - 1, 1)), lw=0.8)
-        ax.plot(proj[c, 0, 0], proj[c, 0, 1], "o", ms=2, color=cmap(c / max(n - 1, 1)))
+    for c, colour in enumerate(colours):
+        ax.plot(proj[c, :, 0], proj[c, :, 1], color=colour, lw=0.8)
+        ax.plot(proj[c, 0, 0], proj[c, 0, 1], "o", ms=2, color=colour)
     variance = float(data["jpc_variance"].sel(ablation=name, window_ms=window))
-    ax.set_title(f"{name}\n{window:g} ms, plane 1: {100 * variance:.0f}% var.", fontsize=7)
-    ax.set_xlabel("jPC1")
-    ax.set_ylabel("jPC2")
+    ax.set_title(f"{name}\n{window:g} ms, plane 1: {100 * variance:.0f} % var.", fontsize=7)
+    ax.set_xlabel("jPC1 (a.u.)")
+    ax.set_ylabel("jPC2 (a.u.)")
 
 
 def _draw_angles(ax, data: xr.Dataset, name: str) -> None:
     width = float(data.angle.values[1] - data.angle.values[0])
-    for j, window in enumerate(data.window_ms.values):
+    edges = np.append(data.angle.values - width / 2, data.angle.values[-1] + width / 2)
+    for window, colour in zip(data.window_ms.values, _greys(data.sizes["window_ms"])):
         share = data["angle_fraction"].sel(ablation=name, window_ms=window).values
-        ax.stairs(share, np.append(data.angle.values - width / 2, data.angle.values[-1]
-                                   + width / 2), label=f"{window:g} ms",
-                  color=colormaps["Greys"](0.4 + 0.5 * j / max(data.sizes["window_ms"] - 1, 1)))
-    ax.axvline(np.pi / 2, color="r", lw=0.6, ls=":")
+        ax.stairs(share, edges, label=f"{window:g} ms", color=colour)
+    ax.axvline(np.pi / 2, color="r", lw=0.6, ls=":", label="π/2")
     ax.set_xlim(-np.pi, np.pi)
     ax.set_xticks([-np.pi, -np.pi / 2, 0, np.pi / 2, np.pi], ["-π", "-π/2", "0", "π/2", "π"])
-    ax.set_title(f"{name}\nstate-derivative angle", fontsize=7)
+    ax.set_title(f"{name}", fontsize=7)
+    ax.set_xlabel("state-derivative angle (rad)")
     ax.set_ylabel("share of steps")
-    ax.legend(fontsize=6, frameon=False)
 
 
+@styled
 def plot_fig4(data: xr.Dataset):
-    """Fig. 4: first row hand paths per example speed, kinematic MSE (log scale), jPC variance
-    and mean state-derivative angle per ablation; then the top jPC plane of each ablation, one
-    row per window (colour: speed); last row the angle distributions."""
+    """Fig. 4: hand paths per example speed (first row); kinematic MSE (log scale), jPC
+    variance and mean state-derivative angle per ablation (second row); the top jPC plane of
+    each ablation, one row per window (colour: speed); last row the angle distributions."""
     names = list(data.ablation.values)
     n_examples = data.sizes["example"]
     n_windows = data.sizes["window_ms"]
-    n_cols = max(len(names), n_examples + 3)
-    fig, axes = new_figure(n_windows + 2, n_cols)
-    for ax in axes.ravel():
-        ax.set_axis_off()
+    n_cols = max(len(names), n_examples + 1)
+    fig, (paths, bars, planes) = banded_figure([(1, n_cols), (1, 3), (n_windows + 1, n_cols)],
+                                               panel_size=(2.4, 2.3))
+    path_colours = [colormaps["tab10"](k % 10) for k in range(len(names))]
     for k in range(n_examples):
-        axes[0, k].set_axis_on()
-        _draw_paths(axes[0, k], data, k)
-    # the legend of the paths in the first row's spare panel, if there is one
-    spare = axes[0, n_examples + 3] if n_cols > n_examples + 3 else axes[0, 0]
-    spare.legend(*axes[0, 0].get_legend_handles_labels(), fontsize=6, frameon=False,
-                 loc="center left")
-    bars = [(data["kinematic_mse"], "split", str, "kinematic MSE (cm²)"),
-            (data["jpc_variance"], "window_ms", lambda w: f"{w:g} ms", "jPC plane 1 variance"),
-            (data["angle_circular_mean"], "window_ms", lambda w: f"{w:g} ms",
-             "mean angle (rad)")]
-    for j, (values, group, label, ylabel) in enumerate(bars):
-        ax = axes[0, n_examples + j]
-        ax.set_axis_on()
+        _draw_paths(paths[0, k], data, k, path_colours)
+    legend_outside(paths[0, n_examples - 1])
+    for ax in paths[0, n_examples:]:
+        ax.set_axis_off()
+    panels = [(data["kinematic_mse"], "split", str, "kinematic MSE (cm²)"),
+              (data["jpc_variance"], "window_ms", lambda w: f"{w:g} ms",
+               "jPC plane 1 variance (fraction)"),
+              (data["angle_circular_mean"], "window_ms", lambda w: f"{w:g} ms",
+               "mean angle (rad)")]
+    for ax, (values, group, label, ylabel) in zip(bars[0], panels):
         _grouped_bars(ax, values, group, label)
         ax.set_ylabel(ylabel)
-    axes[0, n_examples].set_yscale("log")
-    axes[0, n_examples + 2].axhline(np.pi / 2, color="r", lw=0.6, ls=":")
+    bars[0, 0].set_yscale("log")
+    bars[0, 2].axhline(np.pi / 2, color="r", lw=0.6, ls=":", label="π/2")
+    for ax in bars[0]:
+        legend_outside(ax)
+    speed_colours = index_colours(data.sizes["condition"])
     for i, window in enumerate(data.window_ms.values):
         for j, name in enumerate(names):
-            axes[1 + i, j].set_axis_on()
-            _draw_jpc(axes[1 + i, j], data, name, window)
+            _draw_jpc(planes[i, j], data, name, window, speed_colours)
+    colour_key(planes[:n_windows, :], speed_colours,
+               [f"{v:g} Hz" for v in data["speed_hz"].values], "cycling speed")
+    legend_outside(planes[0, len(names) - 1], handles=[
+        key_line("start", color="k", marker="o", ms=2, ls="none")])
     for j, name in enumerate(names):
-        axes[-1, j].set_axis_on()
-        _draw_angles(axes[-1, j], data, name)
+        _draw_angles(planes[-1, j], data, name)
+    legend_outside(planes[-1, len(names) - 1])
+    for ax in planes[:, len(names):].ravel():
+        ax.set_axis_off()
     return fig

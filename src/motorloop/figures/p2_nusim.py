@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import xarray as xr
-from matplotlib import colormaps
 
-from motorloop.figures.style import new_figure
+from motorloop.figures.style import (REFERENCE_COLOUR, banded_figure, colour_key, grouped_bars,
+                                     index_colours, key_line, legend_outside, styled)
 
 N_EXAMPLE_NEURONS = 3
 MODELS = ("nusim", "musim_lra", "emg_lra")
@@ -68,55 +68,61 @@ def fig3_data(nusim: xr.Dataset, hand_recorded: xr.DataArray, fit: pd.DataFrame,
 
 
 def _draw_paths(ax, data):
-    cmap = colormaps["viridis"]
-    speeds = data["speed_hz"].values
-    for c in range(speeds.size):
-        color = cmap(c / max(speeds.size - 1, 1))
-        ls = "-" if data["split"].values[c] == "train" else "--"
-        ax.plot(*data["hand_recorded"].values[c].T, color="0.75", lw=2.0)
-        ax.plot(*data["hand_model"].values[c].T, color=color, ls=ls, lw=0.8,
-                label=f"{speeds[c]:g} Hz")
+    """Recorded (grey) and ηµSim hand paths per speed, dashed at the speeds it did not train
+    on; speeds keyed by a colour bar."""
+    speeds, splits = data["speed_hz"].values, data["split"].values.astype(str)
+    colours = index_colours(speeds.size)
+    for c, colour in enumerate(colours):
+        ax.plot(*data["hand_recorded"].values[c].T, color=REFERENCE_COLOUR, lw=2.0)
+        ax.plot(*data["hand_model"].values[c].T, color=colour, lw=0.8,
+                ls="-" if splits[c] == "train" else "--")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title("ηµSim hand (dashed: unseen)", fontsize=8)
-    ax.legend(fontsize=5, frameon=False, ncol=2)
+    ax.set_xlabel("hand x (mm)")
+    ax.set_ylabel("hand y (mm)")
+    ax.set_title("ηµSim hand paths")
+    colour_key(ax, colours, [f"{v:g} Hz ({split})" for v, split in zip(speeds, splits)],
+               "cycling speed", location="bottom", max_ticks=4)
+    legend_outside(ax, handles=[key_line("recorded", color=REFERENCE_COLOUR, lw=2.0),
+                                key_line("ηµSim, trained\nspeed", color="k"),
+                                key_line("ηµSim, unseen\nspeed", color="k", ls="--")])
 
 
-def _draw_scatter(ax, data, other: str):
+def _draw_scatter(ax, data, other: str, legend: bool):
     colours = {"seen": "tab:blue", "unseen": "tab:orange"}
     for j, split in enumerate(data["split_group"].values):
         x = data["r2"].sel(model=other).values[j]
         y = data["r2"].sel(model="nusim").values[j]
-        ax.scatter(x, y, s=5, color=colours[str(split)], label=str(split))
+        ax.scatter(x, y, s=5, color=colours[str(split)], label=f"{split} speeds")
     finite = data["r2"].values[np.isfinite(data["r2"].values)]
     lo = float(min(finite.min(), 0.0)) if finite.size else 0.0
-    ax.plot([lo, 1], [lo, 1], color="0.5", ls="--", lw=0.6)
+    ax.plot([lo, 1], [lo, 1], color=REFERENCE_COLOUR, ls="--", lw=0.6, label="identity")
     ax.set_xlabel(f"R² per neuron, {other}")
     ax.set_ylabel("R² per neuron, ηµSim")
-    ax.legend(fontsize=6, frameon=False)
+    if legend:
+        legend_outside(ax)
 
 
+@styled
 def plot_fig3(data: xr.Dataset):
-    """Fig. 3: ηµSim's kinematics, per-neuron R² against µSim and the EMG model, disparity and
-    example neurons at an unseen speed."""
-    fig, axes = new_figure(1, 5)
-    _draw_paths(axes[0, 0], data)
-    _draw_scatter(axes[0, 1], data, "musim_lra")
-    _draw_scatter(axes[0, 2], data, "emg_lra")
-    d = data["disparity"].values
-    x = np.arange(d.shape[0])
-    for j, split in enumerate(data["split_group"].values):
-        axes[0, 3].bar(x + 0.4 * j - 0.2, d[:, j], width=0.4, label=str(split))
-    axes[0, 3].set_xticks(x, data["model"].values, fontsize=6)
-    axes[0, 3].set_ylabel("Procrustes disparity D")
-    axes[0, 3].legend(fontsize=6, frameon=False)
+    """Fig. 3: ηµSim's kinematics, per-neuron R² against µSim and the EMG model (top);
+    Procrustes disparity and example neurons at an unseen speed (bottom)."""
+    fig, (top, bottom) = banded_figure([(1, 3), (1, 2)], panel_size=(3.2, 2.8))
+    _draw_paths(top[0, 0], data)
+    _draw_scatter(top[0, 1], data, "musim_lra", legend=False)
+    _draw_scatter(top[0, 2], data, "emg_lra", legend=True)
+    grouped_bars(bottom[0, 0], data["disparity"].values, data["model"].values,
+                 [f"{split} speeds" for split in data["split_group"].values],
+                 "Procrustes disparity D")
+    ax = bottom[0, 1]
     t = data["time"].values
     for k, unit in enumerate(data["example"].values):
-        color = f"C{k}"
-        axes[0, 4].plot(t, data["example_recorded"].values[k], color=color, lw=1.5, alpha=0.5)
-        axes[0, 4].plot(t, data["example_model"].values[k], color=color, lw=0.8, ls="--",
-                        label=f"unit {unit}")
-    axes[0, 4].set_title(f"{data.attrs['example_speed_hz']:g} Hz (solid: recorded)")
-    axes[0, 4].set_xlabel("time (s)")
-    axes[0, 4].set_ylabel("rate")
-    axes[0, 4].legend(fontsize=6, frameon=False)
+        ax.plot(t, data["example_recorded"].values[k], color=f"C{k}", lw=1.5, alpha=0.5)
+        ax.plot(t, data["example_model"].values[k], color=f"C{k}", lw=0.8, ls="--",
+                label=f"unit {unit}")
+    ax.set_title(f"best-fitted neurons at {data.attrs['example_speed_hz']:g} Hz")
+    ax.set_xlabel("time from movement onset (s)")
+    ax.set_ylabel("rate (spikes/s)")
+    legend_outside(ax, handles=[*ax.get_legend_handles_labels()[0],
+                                key_line("recorded", color="k", lw=1.5, alpha=0.5),
+                                key_line("ηµSim", color="k", lw=0.8, ls="--")])
     return fig

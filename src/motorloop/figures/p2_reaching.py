@@ -7,13 +7,12 @@ Inputs: the reaching table (``evaluate_musim_reaching``), the reaching µSim's s
 
 from __future__ import annotations
 
-import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
-from matplotlib import colormaps
 from matplotlib.ticker import NullFormatter
 
-from motorloop.figures.style import RC, new_figure
+from motorloop.figures.style import (REFERENCE_COLOUR, category_ticks, colour_key, grouped_bars,
+                                     index_colours, key_line, legend_outside, new_figure, styled)
 
 # the cross-task comparison (P2 Fig. 5f) and the models of the neural fit (Fig. 5b-c)
 CROSS_TASK = ("reaching", "cycling", "random", "hold_still")
@@ -57,16 +56,19 @@ def _log_scale(ax, which: str, values):
 
 
 def _draw_paths(ax, data):
-    cmap = colormaps["hsv"]
-    n = data.sizes["condition"]
-    for k in range(n):
+    """Recorded (grey) and simulated reaches, one colour per reach condition."""
+    colours = index_colours(data.sizes["condition"], "hsv", cyclic=True)
+    for k, colour in enumerate(colours):
         rec, sim = data["recorded_hand"].values[k], data["model_hand"].values[k]
-        ax.plot(rec[:, 0], rec[:, 1], color="0.6", lw=1.6)
-        ax.plot(sim[:, 0], sim[:, 1], color=cmap(k / n), lw=0.8)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (cm)")
-    ax.set_ylabel("y (cm)")
-    ax.set_title("reaches (grey: recorded)")
+        ax.plot(rec[:, 0], rec[:, 1], color=REFERENCE_COLOUR, lw=1.6)
+        ax.plot(sim[:, 0], sim[:, 1], color=colour, lw=0.8)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("hand x (cm)")
+    ax.set_ylabel("hand y (cm)")
+    ax.set_title("reaches")
+    colour_key(ax, colours, data["condition"].values, "reach condition", location="bottom")
+    legend_outside(ax, handles=[key_line("recorded", color=REFERENCE_COLOUR, lw=1.6),
+                                key_line("µSim", color="k", lw=0.8)])
 
 
 def _draw_neural_fit(ax, data):
@@ -74,12 +76,9 @@ def _draw_neural_fit(ax, data):
     baselines = [m for m, kind in zip(data.model.values, data.kind.values)
                  if kind == "baseline" and np.isfinite(data["lra_r2"].sel(model=m))]
     models = [*NETWORKS, *baselines]
-    x = np.arange(len(models))
-    for offset, score, label in ((-0.2, "cca_r2", "CCA"), (0.2, "lra_r2", "LRA")):
-        ax.bar(x + offset, data[score].sel(model=models).values, 0.4, label=label)
-    ax.set_xticks(x, models, rotation=20)
-    ax.set_ylabel("R² vs recorded neurons")
-    ax.legend(fontsize=6, frameon=False)
+    scores = np.stack([data[score].sel(model=models).values for score in ("cca_r2", "lra_r2")],
+                      axis=1)
+    grouped_bars(ax, scores, models, ["CCA", "LRA"], "R² vs recorded neurons")
 
 
 def _draw_disparity(ax, data):
@@ -93,31 +92,31 @@ def _draw_disparity(ax, data):
     ax.scatter(data["kinematic_mse"].sel(model="cycling"),
                data["procrustes_disparity"].sel(model="cycling"), marker="^", s=20,
                color="tab:red", label="cycling µSim")
-    ax.figure.colorbar(points, ax=ax, label="training round")
+    ax.figure.colorbar(points, ax=ax, location="bottom", label="training round (reaching µSim)")
     _log_scale(ax, "x", data["kinematic_mse"].sel(model=[*sweep, "cycling"]).values)
     ax.set_xlabel("kinematic MSE (cm²)")
     ax.set_ylabel("Procrustes disparity")
     ax.set_title(f"Spearman ρ = {data.attrs['mse_disparity_rho']:.2f} "
                  f"(n = {data.attrs['mse_disparity_n']})")
-    ax.legend(fontsize=6, frameon=False)
+    legend_outside(ax)
 
 
 def _draw_cross_task(ax, data):
     mse = data["kinematic_mse"].sel(model=list(CROSS_TASK)).values
-    ax.bar(np.arange(mse.size), mse, color=["tab:blue", "tab:red", "0.5", "0.8"])
-    ax.set_xticks(np.arange(mse.size), CROSS_TASK, rotation=20)
+    ax.bar(np.arange(mse.size), mse, color="0.5")
+    category_ticks(ax, np.arange(mse.size), CROSS_TASK)
     _log_scale(ax, "y", mse)
     ax.set_ylabel("kinematic MSE on reaching (cm²)")
     ax.set_title("cross-task")
 
 
+@styled
 def plot_fig5(data: xr.Dataset):
     """Fig. 5: reaches, neural fit (CCA, LRA vs the kinematics model), disparity against
     kinematic MSE across controllers, and the cross-task kinematic MSE."""
-    fig, axes = new_figure(1, 4, panel_size=(2.6, 2.4))
-    with plt.rc_context(RC):  # the labels and the colour bar drawn now get the style's sizes
-        _draw_paths(axes[0, 0], data)
-        _draw_neural_fit(axes[0, 1], data)
-        _draw_disparity(axes[0, 2], data)
-        _draw_cross_task(axes[0, 3], data)
+    fig, axes = new_figure(2, 2, panel_size=(3.4, 2.8))
+    _draw_paths(axes[0, 0], data)
+    _draw_neural_fit(axes[0, 1], data)
+    _draw_disparity(axes[1, 0], data)
+    _draw_cross_task(axes[1, 1], data)
     return fig

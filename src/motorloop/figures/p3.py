@@ -12,9 +12,11 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 from matplotlib import colormaps
+from matplotlib.patches import Patch
 from scipy import stats
 
-from motorloop.figures.style import new_figure
+from motorloop.figures.style import (colour_key, index_colours, key_line, legend_outside,
+                                     new_figure, styled)
 
 __all__ = [
     "FIGURES",
@@ -61,6 +63,7 @@ def fig1_data(beta_weibulls: xr.Dataset, relations: xr.Dataset) -> xr.Dataset:
     )
 
 
+@styled
 def plot_fig1(data: xr.Dataset):
     """One panel per condition: sensorimotor (y) against global (x) deviations, identity line."""
     conditions = list(data["condition"].values)
@@ -74,14 +77,15 @@ def plot_fig1(data: xr.Dataset):
                    label="other bins")
         ax.scatter(g[:, lift].ravel(), s[:, lift].ravel(), s=4, color="k", label="lift bins")
         ax.plot([0, top], [0, top], color=LINE_COLOR, label="identity")
-        ax.plot([0, top], [float(data["intercept"]), float(data["intercept"] + data["slope"] * top)],
+        ax.plot([0, top],
+                [float(data["intercept"]), float(data["intercept"] + data["slope"] * top)],
                 color="k", linestyle="--", label="RANSAC line")
         ax.set_xlim(0, top)
         ax.set_ylim(0, top)
         ax.set_title(condition)
-        ax.set_xlabel("global deviation")
-        ax.set_ylabel("sensorimotor deviation")
-    axes[0].legend(frameon=False, fontsize=6)
+        ax.set_xlabel("global deviation (a.u.)")
+        ax.set_ylabel("sensorimotor deviation (a.u.)")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside right upper")
     fig.suptitle(f"sensorimotor vs global: slope {float(data['slope']):.2f}, "
                  f"R² {float(data['r2_all']):.2f}")
     return fig
@@ -96,23 +100,25 @@ def fig2_data(features: xr.Dataset) -> xr.Dataset:
         fraction=features.attrs.get("fraction", 0.5))
 
 
+@styled
 def plot_fig2(data: xr.Dataset):
     """Explained variance ratio against the number of PCs, one line per FIR bin."""
     fig, axes = new_figure(1, 1, panel_size=(4.0, 3.0))
     ax = axes[0, 0]
     bins = data["fir_bin"].values
-    cmap = colormaps["viridis"]
-    for k, b in enumerate(bins):
+    colours = index_colours(len(bins))
+    for b, colour in zip(bins, colours):
         curve = data["cumulative_explained_variance"].sel(fir_bin=b).values
-        ax.plot(data["pc"].values, curve, color=cmap(k / max(len(bins) - 1, 1)),
-                label=f"bin {b}" if k in (0, len(bins) - 1) else None)
+        ax.plot(data["pc"].values, curve, color=colour)
     fraction = float(data.attrs["fraction"])
-    ax.axhline(fraction, color=LINE_COLOR, linestyle="--")
+    ax.axhline(fraction, color=LINE_COLOR, linestyle="--", label=f"{fraction:.0%} of variance")
     needed = data["n_pcs_for_fraction"].values
     ax.set_title(f"{needed.min()}-{needed.max()} PCs for {fraction:.0%} of the variance")
     ax.set_xlabel("number of principal components")
     ax.set_ylabel("explained variance ratio")
-    ax.legend(frameon=False)
+    colour_key(ax, colours, bins, "FIR bin")
+    ax.legend(handles=[key_line("one FIR bin", color=colours[len(colours) // 2]),
+                       *ax.get_legend_handles_labels()[0]], loc="lower right")
     return fig
 
 
@@ -126,6 +132,7 @@ def fig4_data(state_tests: xr.Dataset) -> xr.Dataset:
         ad_resampled_median=state_tests["resampled_statistic_median"])
 
 
+@styled
 def plot_fig4(data: xr.Dataset):
     """Two rows of histograms: every condition, then each resampled to the rotation's size."""
     conditions = list(data["condition"].values)
@@ -138,7 +145,9 @@ def plot_fig4(data: xr.Dataset):
             ax.stairs(data[var].sel(condition=condition).values, edges, fill=True, color=color)
             ax.set_title(condition if row == 0 else f"{condition} resampled", fontsize=7)
             ax.set_xlabel("state (deg)")
-        axes[0, col].set_ylabel("trials" if col == 0 else "")
+            ax.set_ylabel("trials")
+    fig.legend(handles=[Patch(color=IDEAL_COLOR, label="pre/post"),
+                        Patch(color=ERROR_COLOR, label="rotation")], loc="outside right upper")
     fig.suptitle(f"pre/post vs rot: A² = {float(data['ad_statistic']):.1f} "
                  f"(resampled, median {float(data['ad_resampled_median']):.1f})")
     return fig
@@ -166,6 +175,7 @@ def fig5_data(error_weibulls: xr.Dataset) -> xr.Dataset:
     )
 
 
+@styled
 def plot_fig5(data: xr.Dataset):
     """Ideal and error distance distributions with their Weibull fits (one panel each)."""
     fig, axes = new_figure(1, 2, panel_size=(3.0, 2.4))
@@ -175,12 +185,12 @@ def plot_fig5(data: xr.Dataset):
         ax.plot(data["distance"].values, data["pdf"].sel(distribution=dist).values, color="k",
                 label="Weibull MLE")
         fit = data.sel(distribution=dist)
-        ax.set_title(f"{'$W_i$: pre/post vs pre/post' if dist == 'ideal' else '$W_e$: pre/post vs rot'}"
-                     f"\nshape {float(fit['shape']):.2f}, scale {float(fit['scale']):.2f}, "
+        pairs = "$W_i$: pre/post vs pre/post" if dist == "ideal" else "$W_e$: pre/post vs rot"
+        ax.set_title(f"{pairs}\nshape {float(fit['shape']):.2f}, scale {float(fit['scale']):.2f}, "
                      f"GoF A² {float(fit['gof_statistic']):.2f}", fontsize=7)
         ax.set_xlabel("distance (deg)")
-        ax.set_ylabel("density")
-    axes[0, 0].legend(frameon=False)
+        ax.set_ylabel("density (1/deg)")
+        legend_outside(ax)
     fig.suptitle(f"error vs ideal distances: A² = {float(data['ad_statistic']):.1f}")
     return fig
 
@@ -225,6 +235,7 @@ def _condition_colors(conditions, groups):
     return colors
 
 
+@styled
 def plot_fig6(data: xr.Dataset):
     """Top: condition Weibulls at the shown bins; bottom: Weibull means against FIR bin."""
     shown = list(data["shown_bin"].values)
@@ -237,9 +248,9 @@ def plot_fig6(data: xr.Dataset):
             ax.plot(data["distance"].sel(shown_bin=b).values,
                     data["pdf"].sel(condition=c, shown_bin=b).values, color=colors[c], label=c)
         ax.set_title(f"FIR bin {b}")
-        ax.set_xlabel("distance")
-        ax.set_ylabel("density")
-    axes[0, 0].legend(frameon=False, fontsize=6)
+        ax.set_xlabel("beta distance (a.u.)")
+        ax.set_ylabel("density (1/a.u.)")
+    legend_outside(axes[0, len(shown) - 1])
     bins = data["fir_bin"].values
     lift = bins[data["is_lift_bin"].values]
     ax = axes[1, 0]
@@ -251,12 +262,12 @@ def plot_fig6(data: xr.Dataset):
     for dist, color in (("ideal", IDEAL_COLOR), ("error", ERROR_COLOR)):
         ax.plot(bins, data["pooled_mean"].sel(distribution=dist).values, "o-", markersize=2,
                 color=color, label=f"$W_{dist[0]}^b$")
-    ax.legend(frameon=False)
     ax.set_title("ideal and error")
     for ax in axes[1, :2]:
-        ax.axvspan(lift.min() - 0.5, lift.max() + 0.5, color="0.9", zorder=0)
+        ax.axvspan(lift.min() - 0.5, lift.max() + 0.5, color="0.9", zorder=0, label="lift bins")
         ax.set_xlabel("FIR bin")
-        ax.set_ylabel("Weibull mean")
+        ax.set_ylabel("Weibull mean (a.u.)")
+    legend_outside(axes[1, 1])
     for ax in axes[1, 2:]:
         ax.set_axis_off()
     return fig
@@ -306,6 +317,7 @@ def fig7_data(error_weibulls: xr.Dataset, relations: xr.Dataset, subjects=None) 
     )
 
 
+@styled
 def plot_fig7(data: xr.Dataset):
     """Top: two subjects' W_i/W_e; middle: TDM and CVaR; bottom: DTDM vs mean beta deviation."""
     fig, axes = new_figure(3, 2, panel_size=(2.8, 2.2))
@@ -320,9 +332,10 @@ def plot_fig7(data: xr.Dataset):
                     color=color)
         ax.set_title(str(subject))
         ax.set_xlabel("distance (deg)")
-        ax.set_ylabel("density")
-    axes[0, 0].legend(frameon=False)
-    labels = {"tdm": "TDM error", "cvar": "CVaR error", "dtdm": "DTDM error"}
+        ax.set_ylabel("density (1/deg)")
+    legend_outside(axes[0, 1])
+    names = {"tdm": "TDM", "cvar": "CVaR", "dtdm": "DTDM"}
+    units = {"tdm": "deg", "cvar": "deg", "dtdm": "KL, nats"}
     for ax, relation in zip((axes[1, 0], axes[1, 1], axes[2, 0]), ("tdm", "cvar", "dtdm")):
         y = data["y"].sel(relation=relation).values
         inlier = data["inlier"].sel(relation=relation).values.astype(bool)
@@ -330,11 +343,12 @@ def plot_fig7(data: xr.Dataset):
         ax.scatter(data["x"].values[~inlier], y[~inlier], s=10, facecolors="none",
                    edgecolors="k", label="outlier")
         ax.plot(data["line_x"].values, data["line"].sel(relation=relation).values,
-                color=LINE_COLOR)
-        ax.set_title(f"{labels[relation]}: R² {float(data['r2_all'].sel(relation=relation)):.2f}")
-        ax.set_xlabel("mean beta deviation")
-        ax.set_ylabel(labels[relation])
-    axes[1, 0].legend(frameon=False, fontsize=6)
+                color=LINE_COLOR, label="RANSAC line")
+        ax.set_title(f"{names[relation]}: R² "
+                     f"{float(data['r2_all'].sel(relation=relation)):.2f}")
+        ax.set_xlabel("mean beta deviation (a.u.)")
+        ax.set_ylabel(f"{names[relation]} error ({units[relation]})")
+    legend_outside(axes[1, 1])
     axes[2, 1].set_axis_off()
     return fig
 

@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import xarray as xr
+from matplotlib.patches import Patch
 
-from motorloop.figures.style import new_figure
+from motorloop.figures.style import legend_outside, new_figure, styled
 
 __all__ = ["fig8_data", "plot_fig8", "robot_table"]
 
@@ -69,9 +70,10 @@ def fig8_data(ds: xr.Dataset) -> xr.Dataset:
     )
 
 
+@styled
 def plot_fig8(data: xr.Dataset):
     """Figure 8: model error vs trial with the switch (top), |roll| over a trial (bottom)."""
-    fig, axes = new_figure(2, 1, panel_size=(5.0, 2.2))
+    fig, axes = new_figure(2, 1, panel_size=(6.0, 2.4))
     top, bottom = axes[0, 0], axes[1, 0]
     switch = int(data.attrs["switch_trial"])
     trial = data["trial"].values
@@ -82,11 +84,12 @@ def plot_fig8(data: xr.Dataset):
                  label=label.split(",")[0])
     top.plot(trial[trial < switch], data["model_error"].isel(arm=0).values[trial < switch],
              color="black", label="before the switch")
-    top.axvline(switch - 0.5, color="0.5", linestyle="--", linewidth=0.8)
+    top.axvline(switch - 0.5, color="0.5", linestyle="--", linewidth=0.8,
+                label="centre of mass moved")
     top.set_yscale("log")
     top.set_xlabel("trial")
     top.set_ylabel("model error")
-    top.legend(frameon=False, fontsize=6)
+    legend_outside(top)
     t = data["time"].values
     for c in data["controller"].values:
         label, color = CONTROLLERS[str(c)]
@@ -96,7 +99,8 @@ def plot_fig8(data: xr.Dataset):
         bottom.fill_between(t, m - s, m + s, color=color, alpha=0.2, linewidth=0)
     bottom.set_xlabel("time in trial (s)")
     bottom.set_ylabel("|roll| (deg)")
-    bottom.legend(frameon=False, fontsize=6)
+    legend_outside(bottom, handles=[*bottom.get_legend_handles_labels()[0],
+                                    Patch(color="0.5", alpha=0.2, label="± SEM")])
     return fig
 
 

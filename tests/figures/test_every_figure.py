@@ -1,0 +1,58 @@
+"""Every figure of a finished run passes the readability check
+(:func:`motorloop.figures.style.layout_problems`), drawn again from the plot data that the
+workflow saves beside each PNG (``<figure>.nc``).
+
+The run is the tiny workflow (the ``tiny_run`` fixture). To check another results folder
+without running the workflow (seconds, e.g. while editing a figure):
+``MOTORLOOP_FIGURE_RESULTS=path/to/results pytest tests/figures/test_every_figure.py``.
+"""
+
+import importlib
+import os
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import pytest
+import xarray as xr
+
+from motorloop.figures.style import layout_problems
+from tests.workflow.conftest import repo_copy, tiny_run  # noqa: F401  (fixtures of the run)
+
+RESULTS_ENV = "MOTORLOOP_FIGURE_RESULTS"
+# a results folder of one's own needs no workflow run
+pytestmark = [] if os.environ.get(RESULTS_ENV) else [pytest.mark.workflow]
+
+# each figure's path under results/ -> the drawing function its rule calls on the plot data
+FIGURES = {
+    "neural/figures/pca_trajectories": "neural:plot_pca_trajectories",
+    **{f"p1_pretrain/figures/fig{n}": f"p1:plot_fig{n}" for n in range(3, 8)},
+    "p2_musim/figures/fig2": "p2:plot_fig2",
+    "p2_musim/figures/fig3": "p2_nusim:plot_fig3",
+    "p2_musim/figures/fig4": "p2_ablation:plot_fig4",
+    "p2_musim/figures/fig5": "p2_reaching:plot_fig5",
+    **{f"p3_dtdm/figures/fig{n}": f"p3:plot_fig{n}" for n in (1, 2, 4, 5, 6, 7)},
+    "p3_dtdm/figures/fig8": "robot:plot_fig8",
+}
+
+
+def draw(results: Path, figure: str):
+    """The figure ``figure`` drawn from its plot data in ``results``."""
+    module, function = FIGURES[figure].split(":")
+    plot = getattr(importlib.import_module(f"motorloop.figures.{module}"), function)
+    return plot(xr.load_dataset(results / f"{figure}.nc", engine="h5netcdf"))
+
+
+@pytest.fixture(scope="module")
+def results(request) -> Path:
+    folder = os.environ.get(RESULTS_ENV)
+    return Path(folder) if folder else request.getfixturevalue("tiny_run") / "results"
+
+
+@pytest.mark.parametrize("figure", FIGURES)
+def test_figure_is_readable(figure, results):
+    fig = draw(results, figure)
+    try:
+        problems = layout_problems(fig)
+    finally:
+        plt.close(fig)
+    assert problems == [], f"{figure}:\n" + "\n".join(problems)

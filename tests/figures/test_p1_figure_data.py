@@ -1,0 +1,61 @@
+"""P1 Fig. 4's CC-AUC bars carry Table 3's bootstrap CIs (motorloop.figures.p1.fig4_data)."""
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from motorloop.figures.p1 import fig4_data, plot_fig4
+from motorloop.figures.style import layout_problems
+from motorloop.steps.p1 import _monkey_block
+
+SESSIONS = {"C": ["C_co_1", "C_co_2", "C_co_3"], "M": ["M_co_1", "M_co_2", "M_co_3", "M_co_4"]}
+BOOTSTRAP = {"n_boot": 500, "confidence_level": 0.9, "seed": 3}
+
+
+def _comparisons(rng):
+    names = [s for sessions in SESSIONS.values() for s in sessions]
+    subjects = [s[0] for s in names]
+    return {model: xr.Dataset(
+        {"score": ("session", rng.uniform(2.0, 5.0, len(names))), "subject": ("session", subjects),
+         "canonical_correlation": (("session", "cc"), rng.uniform(0, 1, (len(names), 4)))},
+        coords={"session": names, "cc": np.arange(1, 5)}) for model in ("sr_dense", "co_single")}
+
+
+def _behaviour(n_cond=4, n_step=5):
+    path = (("condition", "step", "xy"), np.zeros((n_cond, n_step, 2)))
+    return xr.Dataset({"hand_pos": path, "reference_pos": path, "hand_vel": path,
+                       "reference_vel": path,
+                       "targets": (("condition", "reach", "xy"), np.ones((n_cond, 1, 2))),
+                       "start": (("condition", "xy"), np.zeros((n_cond, 2))),
+                       "test_set": ("condition", ["co"] * n_cond)})
+
+
+def _activity_and_jpca(rng, n_cond=4):
+    time = np.linspace(-0.2, 0.3, 6)
+    activity = xr.Dataset({"rates": (("condition", "time", "unit"),
+                                     rng.uniform(0, 1, (n_cond, time.size, 5)))},
+                          coords={"time": time})
+    jpca = xr.Dataset({"projection": (("plane", "condition", "time", "plane_axis"),
+                                      rng.normal(size=(1, n_cond, 3, 2))),
+                       "variance_captured": ("plane", [0.3])},
+                      coords={"time": time[:3], "plane_axis": ["x", "y"]})
+    return activity, jpca
+
+
+def test_fig4_auc_intervals_are_table_3s():
+    rng = np.random.default_rng(0)
+    comparisons = _comparisons(rng)
+    monkey_row = {s: pd.Series(rng.uniform(3.0, 4.0, len(names)), index=names)
+                  for s, names in SESSIONS.items()}
+    activity, jpca = _activity_and_jpca(rng)
+    data = fig4_data(_behaviour(), activity, jpca, comparisons,
+                     {s: row.to_numpy() for s, row in monkey_row.items()}, bootstrap=BOOTSTRAP)
+    for subject, sessions in SESSIONS.items():
+        table = _monkey_block(subject, sessions, monkey_row[subject], comparisons,
+                              list(comparisons), BOOTSTRAP).sel(monkey=subject)
+        for ours, theirs in (("auc_mean", "mean"), ("auc_ci_low", "ci_low"),
+                             ("auc_ci_high", "ci_high")):
+            np.testing.assert_allclose(data[ours].sel(subject=subject).values,
+                                       table[theirs].sel(model=["monkey", *comparisons]).values)
+    assert data["auc_ci_low"].attrs["confidence_level"] == 0.9
+    assert layout_problems(plot_fig4(data)) == []
