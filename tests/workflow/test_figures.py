@@ -40,25 +40,38 @@ class Tolerance(NamedTuple):
 
     ``rtol`` is relative to each value; ``atol`` is relative to the largest magnitude of the
     variable, so values that cross zero are judged on the variable's own scale. ``pixels`` is
-    the RMS over 0-255 grey levels allowed between the PNGs.
+    the RMS over 0-255 grey levels allowed between the PNGs. ``variables`` loosens single
+    variables that a figure draws from ill-conditioned quantities, each with its reason.
     """
 
     rtol: float
     atol: float
     pixels: float = 2.0
+    variables: dict | None = None  # variable -> (rtol, atol) where it differs from the figure's
 
 
-# Measured: the tiny run under the normal CPU path (AVX-512 torch, OpenBLAS Haswell) against
-# ATEN_CPU_CAPABILITY=default MKL_ENABLE_INSTRUCTIONS=SSE4_2 OPENBLAS_CORETYPE=Sandybridge, the
-# largest relative difference of any float variable per group below, with a margin of 100.
-ANALYSIS_ONLY = Tolerance(rtol=1e-9, atol=1e-9)  # float64 numpy/scipy from fixed inputs
-TRAINED = Tolerance(rtol=1e-3, atol=1e-4)  # float32 torch training carries rounding forward
+# Measured (tiny run of 296a15f, 2-core AMD EPYC): the normal CPU path (torch AVX-512, OpenBLAS
+# Haswell) against torch's portable kernels and OpenBLAS Sandybridge (ATEN_CPU_CAPABILITY=default
+# OPENBLAS_CORETYPE=Sandybridge), the largest difference of any float variable relative to its
+# variable's largest magnitude: 1.5e-12 where only numpy/scipy ran on fixed inputs (P3 Fig. 7's
+# R²), 1.7e-5 where torch trained the model drawn (P1 Fig. 5's AUCs; relative to the value
+# 2.1e-5). Each tolerance is about 100 times its group's worst case.
+ANALYSIS_ONLY = Tolerance(rtol=1e-10, atol=1e-10)
+TRAINED = Tolerance(rtol=1e-3, atol=1e-3)
+# P2 Fig. 4's angle histograms: in the tiny run an ablated controller's state barely moves, so
+# the angle of its forward difference is set by rounding (measured between the two paths: the
+# fractions move by 0.23 of their largest, the circular means by 0.08 rad, 6.0 RMS pixels).
+# Their layout is still exact, each window's fractions still sum to 1 (checked below), and the
+# other variables keep the TRAINED tolerance.
+ABLATION_ANGLES = TRAINED._replace(
+    pixels=12.0, variables={"angle_fraction": (0.0, 1.0), "angle_circular_mean": (0.0, 0.2)})
 TOLERANCES = {
     "neural/figures/pca_trajectories": ANALYSIS_ONLY,
     **{f"p3_dtdm/figures/{fig}": ANALYSIS_ONLY
        for fig in ("fig1", "fig2", "fig4", "fig5", "fig6", "fig7")},
     **{f"p1_pretrain/figures/fig{n}": TRAINED for n in range(3, 8)},
-    **{f"p2_musim/figures/fig{n}": TRAINED for n in range(2, 6)},
+    **{f"p2_musim/figures/fig{n}": TRAINED for n in (2, 3, 5)},
+    "p2_musim/figures/fig4": ABLATION_ANGLES,
 }
 ROBOT = "p3_dtdm/figures/fig8"
 
@@ -97,8 +110,8 @@ def assert_plot_data_close(actual: xr.Dataset, expected: xr.Dataset, tolerance: 
     """Plot data equal in layout and, per float variable, within ``tolerance``."""
     _same_layout(actual, expected, figure)
     for name in expected.data_vars:
-        _close(actual[name].values, expected[name].values, tolerance.rtol, tolerance.atol,
-               f"{figure}: {name}")
+        rtol, atol = (tolerance.variables or {}).get(name, (tolerance.rtol, tolerance.atol))
+        _close(actual[name].values, expected[name].values, rtol, atol, f"{figure}: {name}")
 
 
 def assert_robot_data_stable(actual: xr.Dataset, expected: xr.Dataset) -> None:
@@ -148,5 +161,9 @@ def test_figure_matches_its_baseline(figure, tiny_run, update_baselines):
         assert_robot_data_stable(_plot_data(data), _plot_data(base_data))
         return  # its lines part between CPUs, so its pixels do too
     tolerance = TOLERANCES[figure]
-    assert_plot_data_close(_plot_data(data), _plot_data(base_data), tolerance, figure)
+    actual = _plot_data(data)
+    assert_plot_data_close(actual, _plot_data(base_data), tolerance, figure)
+    if "angle_fraction" in actual:
+        sums = actual["angle_fraction"].sum("angle", skipna=False).values
+        np.testing.assert_allclose(sums[np.isfinite(sums)], 1.0, atol=1e-12)
     assert compare_images(str(base_png), str(png), tol=tolerance.pixels) is None

@@ -97,7 +97,9 @@ def jpca(
     derivative = (np.diff(states, axis=1) / dt).reshape(-1, n_pcs)
     m_skew = fit_skew_symmetric_dynamics(pre_state, derivative)
     basis, frequency = rotation_planes(m_skew)
-    basis = canonical_plane_axes(basis, states[:, 0], fit.components)
+    # one condition has no spread of initial states: its trajectory's spread decides instead
+    spread = states[:, 0] if states.shape[0] > 1 else states[0]
+    basis = canonical_plane_axes(basis, spread, fit.components)
     projection = np.einsum("ctk,kpa->ctpa", states, basis)
 
     result = xr.merge([
@@ -261,7 +263,7 @@ def rotation_planes(m_skew: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def canonical_plane_axes(
-    basis: np.ndarray, initial_states: np.ndarray, components: np.ndarray
+    basis: np.ndarray, states: np.ndarray, components: np.ndarray
 ) -> np.ndarray:
     """Turn each jPC plane's axes within the plane to a position fixed by the data alone.
 
@@ -278,8 +280,9 @@ def canonical_plane_axes(
     basis : numpy.ndarray
         Shape ``(k, k // 2, 2)``: orthonormal (x, y) axes of each plane in PC space, x to y
         counter-clockwise (:func:`rotation_planes`).
-    initial_states : numpy.ndarray
-        Shape ``(conditions, k)``: PC states at the first time of the window.
+    states : numpy.ndarray
+        Shape ``(samples, k)``: the PC states whose spread orients the planes, e.g. those at
+        the first time of the window, one per condition.
     components : numpy.ndarray
         Shape ``(k, units)``: the principal axes as rows, to sign the x axes in unit space.
 
@@ -292,7 +295,7 @@ def canonical_plane_axes(
     turned = np.empty_like(basis)
     for p in range(basis.shape[1]):
         axes = basis[:, p, :]
-        in_plane = initial_states @ axes
+        in_plane = states @ axes
         in_plane = in_plane - in_plane.mean(axis=0)
         # principal axis of the initial states in plane coordinates (eigh sorts ascending)
         direction = np.linalg.eigh(in_plane.T @ in_plane)[1][:, -1]
