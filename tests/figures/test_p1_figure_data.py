@@ -2,6 +2,7 @@
 
 import numpy as np
 import pandas as pd
+import pytest
 import xarray as xr
 
 from motorloop.figures.p1 import fig4_data, plot_fig4
@@ -42,20 +43,44 @@ def _activity_and_jpca(rng, n_cond=4):
     return activity, jpca
 
 
-def test_fig4_auc_intervals_are_table_3s():
+def test_fig4_auc_bars_are_table_3s_rows():
     rng = np.random.default_rng(0)
     comparisons = _comparisons(rng)
     monkey_row = {s: pd.Series(rng.uniform(3.0, 4.0, len(names)), index=names)
                   for s, names in SESSIONS.items()}
+    # the table as make_table3 builds it, monkeys and rows in an order other than the figure's
+    table3 = xr.concat([_monkey_block(subject, sessions, monkey_row[subject], comparisons,
+                                      list(comparisons)[::-1], BOOTSTRAP)
+                        for subject, sessions in reversed(SESSIONS.items())], dim="monkey")
     activity, jpca = _activity_and_jpca(rng)
+
     data = fig4_data(_behaviour(), activity, jpca, comparisons,
-                     {s: row.to_numpy() for s, row in monkey_row.items()}, bootstrap=BOOTSTRAP)
-    for subject, sessions in SESSIONS.items():
-        table = _monkey_block(subject, sessions, monkey_row[subject], comparisons,
-                              list(comparisons), BOOTSTRAP).sel(monkey=subject)
+                     {s: row.to_numpy() for s, row in monkey_row.items()}, table3)
+
+    for subject in SESSIONS:
         for ours, theirs in (("auc_mean", "mean"), ("auc_ci_low", "ci_low"),
                              ("auc_ci_high", "ci_high")):
-            np.testing.assert_allclose(data[ours].sel(subject=subject).values,
-                                       table[theirs].sel(model=["monkey", *comparisons]).values)
+            np.testing.assert_array_equal(
+                data[ours].sel(subject=subject).values,
+                table3[theirs].sel(monkey=subject, model=["monkey", *comparisons]).values)
+    # the bars' means are the means of the AUCs the figure shows beside them
+    np.testing.assert_allclose(data["auc_mean"].sel(subject="C", table_row="sr_dense"),
+                               comparisons["sr_dense"]["score"].values[:3].mean())
     assert data["auc_ci_low"].attrs["confidence_level"] == 0.9
     assert layout_problems(plot_fig4(data)) == []
+
+
+def test_fig4_names_a_row_missing_from_table_3():
+    rng = np.random.default_rng(1)
+    comparisons = _comparisons(rng)
+    monkey_row = {s: pd.Series(rng.uniform(3.0, 4.0, len(names)), index=names)
+                  for s, names in SESSIONS.items()}
+    table3 = xr.concat([_monkey_block(subject, sessions, monkey_row[subject], comparisons,
+                                      list(comparisons), BOOTSTRAP)
+                        for subject, sessions in SESSIONS.items()], dim="monkey")
+    table3 = table3.drop_sel(model="co_single")
+    activity, jpca = _activity_and_jpca(rng)
+
+    with pytest.raises(ValueError, match="table3: no row 'co_single'"):
+        fig4_data(_behaviour(), activity, jpca, comparisons,
+                  {s: row.to_numpy() for s, row in monkey_row.items()}, table3)

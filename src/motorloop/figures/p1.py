@@ -7,7 +7,6 @@ Inputs are the artifacts of the P1 rules: behaviour (``evaluate_behaviour``), ac
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 
 import numpy as np
 import xarray as xr
@@ -16,7 +15,6 @@ from motorloop.analysis.pca import pca_project
 from motorloop.figures.style import (REFERENCE_COLOUR, banded_figure, category_ticks,
                                      colour_key, grouped_bars, index_colours, key_line,
                                      legend_outside, new_figure, score_limits, styled)
-from motorloop.stats.bootstrap import bootstrap_mean
 
 N_EXAMPLE_REACHES = 24
 N_EXAMPLE_UNITS = 4
@@ -171,35 +169,23 @@ def plot_fig3(data: xr.Dataset):
 # ----------------------------------------------------------------------------------- Fig 4
 
 
-def _table3_auc(comparisons: dict[str, xr.Dataset], monkey_auc: dict[str, np.ndarray],
-                bootstrap: Mapping) -> xr.Dataset:
-    """Table 3's CC-AUC means and bootstrap CIs per row (the monkey row, then each model) and
-    monkey. The rows are stacked over the monkey's sessions as Table 3 stacks them and
-    resampled with the same settings, so the draws, and the intervals, are the table's."""
-    first = next(iter(comparisons.values()))
-    rows = ["monkey", *comparisons]
-    cells = []
-    for subject in sorted(monkey_auc):
-        sessions = sorted(first["session"].values[first["subject"].values == subject])
-        if len(sessions) != len(monkey_auc[subject]):
-            raise ValueError(f"monkey {subject}: {len(monkey_auc[subject])} monkey-row AUCs for "
-                             f"{len(sessions)} compared sessions")
-        values = xr.DataArray(
-            np.stack([monkey_auc[subject], *(comparisons[m]["score"].sel(session=sessions).values
-                                             for m in comparisons)]),
-            dims=("table_row", "session"), coords={"table_row": rows, "session": sessions})
-        cells.append(bootstrap_mean(values, dim="session", **bootstrap)[
-            ["mean", "ci_low", "ci_high"]].expand_dims(subject=[subject]))
-    table = xr.concat(cells, dim="subject", combine_attrs="override")
+def _table3_auc(table3: xr.Dataset, rows: list[str]) -> xr.Dataset:
+    """Table 3's CC-AUC means and bootstrap CIs of ``rows`` (the monkey row, then each model),
+    per monkey, read from the table's own artifact so that the bars show the table's numbers."""
+    missing = sorted(set(rows) - set(table3["model"].values))
+    if missing:
+        raise ValueError(f"table3: no row {missing[0]!r} (rows: {list(table3['model'].values)})")
+    table = table3[["mean", "ci_low", "ci_high"]].sel(model=rows)
+    table = table.rename(model="table_row", monkey="subject").transpose("subject", "table_row")
     for bound in ("ci_low", "ci_high"):
-        table[bound].attrs["confidence_level"] = table.attrs["confidence_level"]
+        table[bound].attrs["confidence_level"] = float(table3.attrs["confidence_level"])
     table.attrs = {}
     return table.rename(mean="auc_mean", ci_low="auc_ci_low", ci_high="auc_ci_high")
 
 
 def fig4_data(behaviour: xr.Dataset, activity: xr.Dataset, jpca: xr.Dataset,
               comparisons: dict[str, xr.Dataset], monkey_auc: dict[str, np.ndarray],
-              bootstrap: Mapping | None = None) -> xr.Dataset:
+              table3: xr.Dataset) -> xr.Dataset:
     """CO zero-shot reaches and single units of SR Dense, its top jPC plane, CCA curves and
     AUCs of the Table 3 models, and Table 3's CC-AUC means with their bootstrap CIs.
 
@@ -214,10 +200,9 @@ def fig4_data(behaviour: xr.Dataset, activity: xr.Dataset, jpca: xr.Dataset,
     monkey_auc : dict
         Monkey -> the monkey row of Table 3: each of its sessions' mean AUC against the other
         monkey's, sessions in sorted order.
-    bootstrap : mapping, optional
-        Options of :func:`motorloop.stats.bootstrap.bootstrap_mean` (``n_boot``,
-        ``confidence_level``, ``seed``): Table 3's, ``analysis.bootstrap`` of the config.
-        Default: config.yaml's (10 000 resamples, 95 %, seed 0).
+    table3 : xarray.Dataset
+        Table 3's artifact (``make_table3``): its ``mean``, ``ci_low`` and ``ci_high``
+        (monkey, model) are the bars and their CIs.
 
     Returns
     -------
@@ -232,7 +217,7 @@ def fig4_data(behaviour: xr.Dataset, activity: xr.Dataset, jpca: xr.Dataset,
     units = np.linspace(0, rates.sizes["unit"] - 1, N_EXAMPLE_UNITS).round().astype(int)
     cc = _cc_summary(comparisons)
     subjects = sorted(monkey_auc)
-    table = _table3_auc(comparisons, monkey_auc, {"seed": 0} if bootstrap is None else bootstrap)
+    table = _table3_auc(table3, ["monkey", *comparisons]).sel(subject=subjects)
     return xr.Dataset({
         **{f"co_{k}": v for k, v in co.data_vars.items()},
         "unit_rates": (("condition_co", "time", "example_unit"),

@@ -600,7 +600,10 @@ def plot_p1_fig4(inputs, outputs, params):
     pairs = read_artifact(inputs.monkey_pairs, attrs=("method",)).to_dataframe()
     monkey = {s: v.to_numpy() for s, v in across_subject_means(pairs).items()}
     data = fig4_data(_behaviour(inputs.behaviour), activity, jpca,
-                     _comparisons(inputs.comparisons), monkey)
+                     _comparisons(inputs.comparisons), monkey,
+                     read_artifact(inputs.table3, dims={v: ("monkey", "model") for v in
+                                                        ("mean", "ci_low", "ci_high")},
+                                   attrs=("confidence_level",)))
     _draw("fig4", data, outputs, params, inputs)
 
 

@@ -4,7 +4,7 @@ workflow saves beside each PNG (``<figure>.nc``).
 
 The run is the tiny workflow (the ``tiny_run`` fixture). To check another results folder
 without running the workflow (seconds, e.g. while editing a figure):
-``MOTORLOOP_FIGURE_RESULTS=path/to/results pytest tests/figures/test_every_figure.py``.
+``MOTORLOOP_FIGURE_RESULTS=path/to/results pytest tests/workflow/test_figure_readability.py``.
 """
 
 import importlib
@@ -16,7 +16,6 @@ import pytest
 import xarray as xr
 
 from motorloop.figures.style import layout_problems
-from tests.workflow.conftest import repo_copy, tiny_run  # noqa: F401  (fixtures of the run)
 
 RESULTS_ENV = "MOTORLOOP_FIGURE_RESULTS"
 # a results folder of one's own needs no workflow run
