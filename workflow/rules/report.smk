@@ -19,7 +19,8 @@ STAGE_OF_RULE = {
     for r in workflow.rules
     if Path(r.snakefile).stem == stem
 }
-RUN_SUMMARY = dict(stages="results/report/stage_times.csv", jobs="results/report/job_times.csv")
+RUN_SUMMARY = dict(stages="results/report/stage_times.csv", jobs="results/report/job_times.csv",
+                   front="results/report/stage_times_front.csv")
 
 
 rule summarise_benchmarks:
@@ -32,6 +33,9 @@ rule summarise_benchmarks:
                       category=RUN_CATEGORY, labels={"table": "stage_times"}),
         jobs=report(RUN_SUMMARY["jobs"], caption="../report/job_times.rst",
                     category=RUN_CATEGORY, labels={"table": "job_times"}),
+        # the columns of stage_times.csv that the front page (workflow.rst) shows; no result
+        # of its own
+        front=RUN_SUMMARY["front"],
     log:
         "results/logs/summarise_benchmarks/summary.log",
     # no benchmark of its own: it is not part of any stage, and it reads the others'

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import os
+import resource
 import sys
 import time
 from types import ModuleType
@@ -41,6 +42,22 @@ def _steps() -> dict:
 STEPS = _steps()
 
 
+def _cpu_seconds() -> float:
+    """User + system CPU seconds of this process and of its finished children so far."""
+    own, children = (resource.getrusage(who)
+                     for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    return own.ru_utime + own.ru_stime + children.ru_utime + children.ru_stime
+
+
+def _peak_rss_mb() -> float:
+    """Peak resident memory (MiB, as Snakemake's benchmarks) of this process or of its largest
+    finished child, whichever is larger."""
+    peak = max(resource.getrusage(who).ru_maxrss
+               for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    # ru_maxrss is in KiB on Linux but in bytes on macOS
+    return peak / 1024 ** (2 if sys.platform == "darwin" else 1)
+
+
 def run_step(smk) -> None:
     """Run the step named like the Snakemake rule, logging to the rule's log file."""
     logging.basicConfig(
@@ -49,7 +66,7 @@ def run_step(smk) -> None:
         force=True,
     )
     step = STEPS[smk.rule]
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), _cpu_seconds()
     # torch, imported by the steps that need it, starts its pool with the rule's threads; a fixed
     # count also keeps its reductions in one order, so the same seed gives the same network
     os.environ["OMP_NUM_THREADS"] = str(smk.threads)
@@ -67,5 +84,7 @@ def run_step(smk) -> None:
         log.exception("%s failed", smk.rule)
         raise
     # the run summary (steps.report) times the rules cached between runs from this line:
-    # Snakemake does not let a cached rule have a benchmark
-    log.info("%s finished in %.2f s", smk.rule, time.perf_counter() - start)
+    # Snakemake does not let a cached rule have a benchmark. CPU time covers the same span as
+    # the wall time; the peak memory is the process's whole life (getrusage cannot reset it)
+    log.info("%s finished in %.2f s, CPU %.2f s, peak RSS %.1f MB", smk.rule,
+             time.perf_counter() - start, _cpu_seconds() - start_cpu, _peak_rss_mb())

@@ -3,7 +3,8 @@
 Every rule writes a Snakemake benchmark (``results/benchmarks/<rule>/<job>.tsv``: wall time,
 CPU time, peak memory) except the rules cached between runs, which Snakemake does not let
 declare one; those are timed from the ``finished in`` line that :func:`motorloop.steps.run_step`
-writes at the end of every log.
+writes at the end of every log: wall time, CPU time and peak memory (logs of older versions give
+the wall time only).
 """
 
 from __future__ import annotations
@@ -20,9 +21,18 @@ __all__ = ["summarise_benchmarks"]  # the steps, one per rule
 
 log = logging.getLogger("motorloop")
 
-# run_step's last log line: "<rule> finished in <seconds> s"
-FINISHED = re.compile(r"\b(?P<rule>\w+) finished in (?P<seconds>[0-9.]+) s$", re.MULTILINE)
+# run_step's last log line: "<rule> finished in <s> s, CPU <s> s, peak RSS <MB> MB"; before
+# CPU time and memory were logged it ended after the wall time, and such logs stay readable
+FINISHED = re.compile(r"\b(?P<rule>\w+) finished in (?P<seconds>[0-9.]+) s"
+                      r"(?:, CPU (?P<cpu_s>[0-9.]+) s, peak RSS (?P<max_rss_mb>[0-9.]+) MB)?$",
+                      re.MULTILINE)
 JOB_COLUMNS = ["stage", "rule", "job", "wall_s", "cpu_s", "max_rss_mb", "timed_by"]
+# the report's front page sets its text in a column of at most 32 rem beside the rule graph,
+# narrower in a smaller window; the whole stage table is wider (a job name cannot wrap) and ran
+# under the graph, so the front page shows these columns, named for readers and written in
+# words that wrap, and the rest stays in stage_times.csv
+FRONT_PAGE_COLUMNS = {"stage": "stage", "jobs": "jobs", "wall_s": "wall time",
+                      "cpu_s": "CPU time", "max_rss_mb": "peak memory"}
 
 
 def read_benchmark(path: str | os.PathLike) -> dict:
@@ -40,12 +50,19 @@ def read_benchmark(path: str | os.PathLike) -> dict:
             "max_rss_mb": float(table["max_rss"].max())}
 
 
-def logged_seconds(path: str | os.PathLike, rule: str) -> float | None:
-    """Seconds of the step, from the ``finished in`` line of its log; None if it has none
-    (the job failed or is running)."""
+def logged_times(path: str | os.PathLike, rule: str) -> dict | None:
+    """Wall time (s), CPU time (s) and peak resident memory (MB) of the step, from the last
+    ``finished in`` line of its log; None if it has none (the job failed or is running).
+
+    A log written before run_step logged CPU time and memory gives NaN for those two.
+    """
     matches = [m for m in FINISHED.finditer(Path(path).read_text(errors="replace"))
                if m["rule"] == rule]
-    return float(matches[-1]["seconds"]) if matches else None
+    if not matches:
+        return None
+    last = matches[-1]
+    return {"wall_s": float(last["seconds"]), "cpu_s": float(last["cpu_s"] or "nan"),
+            "max_rss_mb": float(last["max_rss_mb"] or "nan")}
 
 
 def job_times(benchmarks: str | os.PathLike, logs: str | os.PathLike, stages: dict[str, str],
@@ -77,12 +94,11 @@ def job_times(benchmarks: str | os.PathLike, logs: str | os.PathLike, stages: di
                      **read_benchmark(path), "timed_by": "benchmark"})
     for rule in timed_by_log:
         for path in sorted((Path(logs) / rule).glob("*.log")):
-            seconds = logged_seconds(path, rule)
-            if seconds is None:
+            times = logged_times(path, rule)
+            if times is None:
                 skipped["log without a finished line"] += 1
                 continue
-            rows.append({"stage": stages[rule], "rule": rule, "job": path.stem,
-                         "wall_s": seconds, "cpu_s": np.nan, "max_rss_mb": np.nan,
+            rows.append({"stage": stages[rule], "rule": rule, "job": path.stem, **times,
                          "timed_by": "log"})
     jobs = pd.DataFrame(rows, columns=JOB_COLUMNS)
     order = {stage: i for i, stage in enumerate(dict.fromkeys(stages.values()))}
@@ -114,6 +130,36 @@ def stage_times(jobs: pd.DataFrame) -> pd.DataFrame:
                                        "longest_job", "longest_s", "timed_by_log"])
 
 
+def duration(seconds: float) -> str:
+    """Seconds as a reader counts them: ``42.5 s``, ``14 min 5 s``, ``3 h 25 min``; an empty
+    string for NaN (not measured)."""
+    if np.isnan(seconds):
+        return ""
+    if round(seconds, 1) < 60:
+        return f"{seconds:.1f} s"
+    minutes, rest = divmod(round(seconds), 60)
+    if minutes < 60:
+        return f"{minutes} min {rest} s"
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours} h {minutes} min"
+
+
+def memory(mb: float) -> str:
+    """Megabytes as ``812 MB`` or, from 1024 MB on, ``1.5 GB``; an empty string for NaN."""
+    if np.isnan(mb):
+        return ""
+    return f"{mb:.0f} MB" if round(mb) < 1024 else f"{mb / 1024:.1f} GB"
+
+
+def front_page_table(stages: pd.DataFrame) -> pd.DataFrame:
+    """The columns of :func:`stage_times` that the report's front page shows, with readable
+    headers and values."""
+    front = stages[list(FRONT_PAGE_COLUMNS)].assign(
+        wall_s=stages["wall_s"].map(duration), cpu_s=stages["cpu_s"].map(duration),
+        max_rss_mb=stages["max_rss_mb"].map(memory))
+    return front.rename(columns=FRONT_PAGE_COLUMNS)
+
+
 def _write_csv(table: pd.DataFrame, path) -> None:
     path = Path(path)
     tmp = path.with_name(f".{path.name}.tmp")
@@ -122,7 +168,8 @@ def _write_csv(table: pd.DataFrame, path) -> None:
 
 
 def summarise_benchmarks(inputs, outputs, params):
-    """The time of every job of the run and its sum per stage, as two CSV tables."""
+    """The time of every job of the run and its sum per stage, as two CSV tables, and the
+    front page's part of the stage table."""
     jobs, skipped = job_times(params["benchmarks"], params["logs"], params["stages"],
                               params["timed_by_log"])
     for reason, count in skipped.items():
@@ -130,5 +177,6 @@ def summarise_benchmarks(inputs, outputs, params):
             log.info("left out %d file(s): %s", count, reason)
     stages = stage_times(jobs)
     _write_csv(stages, outputs.stages)
+    _write_csv(front_page_table(stages), outputs.front)
     _write_csv(jobs, outputs.jobs)
     log.info("stage times:\n%s", stages.to_string(index=False))
