@@ -14,8 +14,7 @@ rule jpca_sessions:
         "results/benchmarks/jpca_sessions/jpca.tsv",
     params:
         options=config["analysis"]["jpca"],
-        code=code_version("steps/neural.py", "compare.py", "analysis/jpca.py",
-                          "analysis/pca.py", "analysis/_validation.py", "preprocess/spikes.py"),
+        code=code_version("jpca_sessions"),
     conda:
         ENV
     script:
@@ -39,8 +38,7 @@ rule compare_session_pairs:
     params:
         method="{method}",
         options=lambda wc: config["analysis"][wc.method],
-        code=lambda wc: code_version("steps/neural.py", "compare.py", f"analysis/{wc.method}.py",
-                                     "analysis/pca.py", "analysis/_validation.py"),
+        code=code_version("compare_session_pairs"),
     conda:
         ENV
     script:
@@ -61,7 +59,7 @@ rule tabulate_monkey_alignment:
         "results/benchmarks/tabulate_monkey_alignment/monkey_alignment.tsv",
     params:
         bootstrap=config["analysis"]["bootstrap"],
-        code=code_version("steps/neural.py", "stats/bootstrap.py"),
+        code=code_version("tabulate_monkey_alignment"),
     conda:
         ENV
     script:

@@ -45,14 +45,22 @@ NEURAL_CATEGORY = "Recorded sessions"
 RUN_CATEGORY = "Run summary"
 
 
-def code_version(*modules):
-    """Hash of the package modules that one rule imports, so that editing a module reruns
-    exactly the rules that use it."""
-    digest = hashlib.sha256()
-    shared = ("steps/__init__.py", "steps/_common.py", "errors.py", "io/artifacts.py")
-    for module in (*shared, *modules):
-        digest.update((SRC / module).read_bytes())
-    return digest.hexdigest()[:16]
+def code_version(name):
+    """Code version of the step ``name`` (each rule's param ``code``), a hash of the normalised
+    source of what the step reaches in the package (:mod:`motorloop.code_version`): a code edit
+    reruns exactly the rules whose steps run the edited code, and a comment edit reruns none."""
+    if name not in CODE_VERSIONS:
+        raise ValueError(f"code_version({name!r}): no step of that name in motorloop.steps")
+    return CODE_VERSIONS[name]
+
+
+from motorloop.code_version import CodeIndex
+
+# the module summaries are kept beside the package's bytecode, so that a run parses only the
+# modules edited since the last one
+_code_index = CodeIndex(SRC.parent, cache=SRC / "__pycache__" / "code_versions.marshal")
+CODE_VERSIONS = {step: _code_index.version(step) for step in _code_index.steps()}
+_code_index.save()
 
 
 def _builtin_sessions():

@@ -20,8 +20,7 @@ rule synthesize_nwb:
         latent=config["synth"]["latent"],
         population=config["synth"]["population"],
         seed=config["seed"],
-        code=code_version("steps/data.py", "synth/population.py", "synth/sessions.py",
-                          "synth/nwb.py", "tasks/minjerk.py"),
+        code=code_version("synthesize_nwb"),
     conda:
         ENV
     script:
@@ -39,7 +38,7 @@ rule synthesize_betas:
         subjects=config["synth"]["subjects"],
         betas=config["synth"]["betas"],
         seed=config["seed"],
-        code=code_version("steps/data.py", "synth/lift.py", "synth/betas.py", "tasks/minjerk.py"),
+        code=code_version("synthesize_betas"),
     conda:
         ENV
     script:
@@ -57,7 +56,7 @@ rule synthesize_lift_kinematics:
         subjects=config["synth"]["subjects"],
         lift=config["synth"]["lift"],
         seed=config["seed"],
-        code=code_version("steps/data.py", "synth/lift.py", "tasks/minjerk.py"),
+        code=code_version("synthesize_lift_kinematics"),
     conda:
         ENV
     script:
@@ -74,7 +73,7 @@ rule ingest_betas:
     benchmark:
         "results/benchmarks/ingest_betas/betas.tsv",
     params:
-        code=code_version("steps/data.py", "io/tables.py"),
+        code=code_version("ingest_betas"),
     conda:
         ENV
     script:
@@ -92,7 +91,7 @@ rule ingest_lift_kinematics:
         "results/benchmarks/ingest_lift_kinematics/lift.tsv",
     params:
         filter=config["lift_filter"],
-        code=code_version("steps/data.py", "io/tables.py", "preprocess/kinematics.py"),
+        code=code_version("ingest_lift_kinematics"),
     conda:
         ENV
     script:

@@ -4,7 +4,6 @@
 P3 = "results/p3_dtdm"
 DTDM = config["dtdm"]
 DESIGN = dict(conditions=DTDM["conditions"], block_trials=DTDM["block_trials"])
-P3_CODE = ("steps/p3.py", "analysis/dtdm.py")  # every P3 rule's code version includes these
 
 P3_ARTIFACTS = dict(
     state_tests=f"{P3}/behaviour/state_tests.nc",
@@ -59,7 +58,7 @@ rule synthesize_beta_images:
         "results/benchmarks/synthesize_beta_images/beta_images.tsv",
     params:
         seed=config["seed"],
-        code=code_version("steps/p3.py", "synth/betas_nifti.py"),
+        code=code_version("synthesize_beta_images"),
     conda:
         ENV
     script:
@@ -76,7 +75,7 @@ rule ingest_beta_images:
     benchmark:
         "results/benchmarks/ingest_beta_images/beta_images.tsv",
     params:
-        code=code_version("steps/p3.py", "io/nifti.py", "io/tables.py"),
+        code=code_version("ingest_beta_images"),
     conda:
         ENV
     script:
@@ -102,7 +101,7 @@ rule compute_lift_states:
         grasp=DTDM["grasp"],
         min_trials=DTDM["min_trials"],
         **DESIGN,
-        code=code_version(*P3_CODE, "preprocess/kinematics.py"),
+        code=code_version("compute_lift_states"),
     conda:
         ENV
     script:
@@ -123,7 +122,7 @@ rule compare_state_distributions:
         anderson_darling=DTDM["anderson_darling"],
         seed=DTDM["seed"],
         **DESIGN,
-        code=code_version(*P3_CODE, "stats/rank_tests.py", "stats/bootstrap.py"),
+        code=code_version("compare_state_distributions"),
     conda:
         ENV
     script:
@@ -147,7 +146,7 @@ rule fit_error_distributions:
         anderson_darling=DTDM["anderson_darling"],
         max_test_samples=DTDM["max_test_samples"],
         seed=DTDM["seed"],
-        code=code_version(*P3_CODE, "analysis/weibull.py", "stats/rank_tests.py", "stats/bootstrap.py"),
+        code=code_version("fit_error_distributions"),
     conda:
         ENV
     script:
@@ -166,7 +165,7 @@ rule transform_betas:
     params:
         betas=DTDM["betas"],
         **DESIGN,
-        code=code_version(*P3_CODE, "preprocess/treelets.py", "analysis/pca.py", "analysis/_validation.py"),
+        code=code_version("transform_betas"),
     conda:
         ENV
     script:
@@ -185,7 +184,7 @@ rule compare_beta_distributions:
     params:
         betas=DTDM["betas"],
         **DESIGN,
-        code=code_version(*P3_CODE, "analysis/weibull.py", "analysis/hrf.py"),
+        code=code_version("compare_beta_distributions"),
     conda:
         ENV
     script:
@@ -204,7 +203,7 @@ rule relate_errors_to_betas:
         "results/benchmarks/relate_errors_to_betas/relations.tsv",
     params:
         relations=DTDM["relations"],
-        code=code_version(*P3_CODE, "stats/regression.py", "stats/bootstrap.py"),
+        code=code_version("relate_errors_to_betas"),
     conda:
         ENV
     script:
@@ -231,7 +230,7 @@ rule tabulate_p3_stats:
     benchmark:
         "results/benchmarks/tabulate_p3_stats/stats.tsv",
     params:
-        code=code_version(*P3_CODE),
+        code=code_version("tabulate_p3_stats"),
     conda:
         ENV
     script:
@@ -254,7 +253,7 @@ rule plot_p3_figure:
     params:
         figure="{fig}",
         options=lambda wc: DTDM["figures"].get(wc.fig, {}),
-        code=code_version(*P3_CODE, "figures/p3.py", "figures/style.py"),
+        code=code_version("plot_p3_figure"),
     conda:
         ENV
     script:

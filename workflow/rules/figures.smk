@@ -15,8 +15,7 @@ rule plot_pca_trajectories:
         "results/benchmarks/plot_pca_trajectories/pca_trajectories.tsv",
     params:
         n_components=config["figures"]["pca_trajectories"]["n_components"],
-        code=code_version("steps/neural.py", "figures/neural.py", "figures/style.py",
-                          "analysis/pca.py", "analysis/_validation.py"),
+        code=code_version("plot_pca_trajectories"),
     conda:
         ENV
     script:

@@ -1,9 +1,6 @@
 # P2 µSim (Almani et al.): a SAC-trained controller of a MuJoCo arm tracking the recorded cycling
 # kinematics (§2.1-2.2, §3.2-3.13); it is simulated on every recorded speed, scored, and its RNN
 # compared with the recorded neurons (§3.14-3.17).
-MUSIM_CODE = ("steps/musim.py", "steps/_musim.py", "tasks/cycling.py", "envs/musim.py",
-              "envs/musim_model.py", "envs/musim_obs.py", "envs/musim_targets.py",
-              "models/musim_controller.py", "train/sac.py", "train/musim_rollout.py")
 MUSIM_TARGETS = [
     *expand("results/p2_musim/models/{controller}_curves.nc", controller=MUSIM_CONTROLLERS),
     *expand("results/p2_musim/activity/{controller}.nc", controller=MUSIM_CONTROLLERS),
@@ -22,20 +19,6 @@ if "musim_delay" in MUSIM_CONTROLLERS:
     MUSIM_TARGETS += expand("results/p2_musim/tables/delay.{ext}", ext=("csv", "nc"))
 # the controllers that train_musim and simulate_musim make (other rules name other files)
 MUSIM_CONTROLLER_NAMES = "|".join(MUSIM_CONTROLLERS)
-
-
-# the open-loop RNN baseline (speed -> EMG); steps/_musim.py holds the input checks it shares
-OPENLOOP_CODE = ("steps/musim_openloop.py", "steps/_musim.py", "tasks/cycling.py",
-                 "models/openloop_rnn.py", "train/openloop.py")
-# compare_musim reads the simulations and the recordings only: the analyses, not the training code
-MUSIM_ANALYSIS_CODE = ("steps/musim.py", "steps/_musim.py", "tasks/cycling.py",
-                       "analysis/_validation.py", "analysis/pca.py", "analysis/cca.py",
-                       "analysis/lra.py", "analysis/procrustes.py")
-# jpca_musim and ellipses_musim read any controller's simulation and the recordings
-MUSIM_DYNAMICS_CODE = ("steps/musim_dynamics.py", "steps/_musim.py", "tasks/cycling.py",
-                       "tasks/cycling_dynamics.py", "analysis/_validation.py", "analysis/pca.py",
-                       "analysis/jpca.py", "analysis/ellipses.py", "preprocess/spikes.py")
-
 
 
 rule train_musim:
@@ -62,7 +45,7 @@ rule train_musim:
         sac=lambda wc: musim_controller(wc.controller)["sac"],
         nusim=lambda wc: musim_controller(wc.controller)["nusim"],
         task=MUSIM_TASK,
-        code=code_version(*MUSIM_CODE),
+        code=code_version("train_musim"),
     resources:
         mem_mb=2000,
     conda:
@@ -89,7 +72,7 @@ rule simulate_musim:
         env=lambda wc: musim_controller(wc.controller)["env"],
         task=MUSIM_TASK,
         seed=lambda wc: musim_controller(wc.controller)["sac"]["seed"],
-        code=code_version(*MUSIM_CODE),
+        code=code_version("simulate_musim"),
     conda:
         ENV
     script:
@@ -112,7 +95,7 @@ rule evaluate_musim:
     params:
         controllers={name: musim_controller(name) for name in MUSIM_CONTROLLERS},
         task=MUSIM_TASK,
-        code=code_version(*MUSIM_CODE),
+        code=code_version("evaluate_musim"),
     conda:
         ENV
     script:
@@ -136,7 +119,7 @@ rule train_openloop:
         session=MUSIM["session"],
         task=MUSIM_TASK,
         openloop=MUSIM["openloop"],
-        code=code_version(*OPENLOOP_CODE),
+        code=code_version("train_openloop"),
     conda:
         ENV
     script:
@@ -158,7 +141,7 @@ rule compare_musim:
         "results/benchmarks/compare_musim/neural_fit.tsv",
     params:
         analysis=MUSIM["analysis"],
-        code=code_version(*MUSIM_ANALYSIS_CODE),
+        code=code_version("compare_musim"),
     conda:
         ENV
     script:
@@ -182,7 +165,7 @@ rule compare_nusim:
         nusim=MUSIM["nusim"],
         task=MUSIM_TASK,
         analysis=MUSIM["analysis"],
-        code=code_version(*MUSIM_ANALYSIS_CODE, "steps/musim_variants.py"),
+        code=code_version("compare_nusim"),
     conda:
         ENV
     script:
@@ -203,7 +186,7 @@ rule analyse_delay:
         "results/benchmarks/analyse_delay/delay.tsv"
     params:
         ridge_alpha=MUSIM["analysis"]["ridge_alpha"],
-        code=code_version(*MUSIM_ANALYSIS_CODE, "steps/musim_variants.py"),
+        code=code_version("analyse_delay"),
     conda:
         ENV
     script:
@@ -225,8 +208,7 @@ rule plot_p2_fig3:
         "results/benchmarks/plot_p2_fig3/fig3.tsv"
     params:
         nusim=MUSIM["nusim"],
-        code=code_version("steps/musim_variants.py", "steps/musim.py", "steps/_musim.py",
-                          "figures/p2_nusim.py", "figures/style.py"),
+        code=code_version("plot_p2_fig3"),
     conda:
         ENV
     script:
@@ -253,7 +235,7 @@ rule jpca_musim:
         controller="{controller}",
         onset_ms=MUSIM["onset_ms"],
         jpca=MUSIM["jpca"],
-        code=code_version(*MUSIM_DYNAMICS_CODE),
+        code=code_version("jpca_musim"),
     conda:
         ENV
     script:
@@ -274,7 +256,7 @@ rule ellipses_musim:
         controller="{controller}",
         onset_ms=MUSIM["onset_ms"],
         ellipses=MUSIM["ellipses"],
-        code=code_version(*MUSIM_DYNAMICS_CODE),
+        code=code_version("ellipses_musim"),
     conda:
         ENV
     script:
@@ -299,8 +281,7 @@ rule plot_p2_fig2:
     benchmark:
         "results/benchmarks/plot_p2_fig2/fig2.tsv",
     params:
-        code=code_version("steps/musim_dynamics.py", "steps/_musim.py", "figures/p2.py",
-                          "figures/style.py", "tasks/cycling.py"),
+        code=code_version("plot_p2_fig2"),
     conda:
         ENV
     script:
@@ -319,12 +300,6 @@ if MUSIM_ABLATION["controller"] not in MUSIM_CONTROLLERS:
     raise ValueError(f"config musim.ablations.controller: {MUSIM_ABLATION['controller']!r} is not "
                      f"one of musim.controllers ({', '.join(MUSIM_CONTROLLERS)})")
 MUSIM_ABLATED = musim_controller(MUSIM_ABLATION["controller"])
-MUSIM_ABLATION_CODE = ("steps/musim_ablation.py", "steps/_musim.py", "tasks/cycling.py",
-                       "tasks/cycling_dynamics.py", "preprocess/spikes.py",
-                       "envs/musim.py", "envs/musim_model.py", "envs/musim_obs.py",
-                       "envs/musim_targets.py", "models/musim_controller.py",
-                       "train/musim_rollout.py", "analysis/_validation.py", "analysis/jpca.py",
-                       "analysis/pca.py", "compare.py")
 
 
 rule ablate_musim:
@@ -346,7 +321,7 @@ rule ablate_musim:
         task=MUSIM_TASK,
         seed=MUSIM_ABLATED["sac"]["seed"],
         ablations=MUSIM_ABLATION,
-        code=code_version(*MUSIM_ABLATION_CODE),
+        code=code_version("ablate_musim"),
     conda:
         ENV
     script:
@@ -368,10 +343,7 @@ rule plot_p2_fig4:
     params:
         jpca=MUSIM_ABLATION["jpca"],
         figure_speeds=MUSIM_ABLATION["figure_speeds"],
-        code=code_version("steps/musim_ablation.py", "figures/p2_ablation.py",
-                          "figures/style.py", "analysis/_validation.py", "analysis/jpca.py",
-                          "analysis/pca.py", "compare.py", "tasks/cycling_dynamics.py",
-                          "preprocess/spikes.py"),
+        code=code_version("plot_p2_fig4"),
     conda:
         ENV
     script:

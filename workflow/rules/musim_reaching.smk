@@ -4,11 +4,6 @@
 # and per-condition LRA against the recorded neurons (vs the kinematics model), Procrustes
 # disparity against kinematic MSE across controllers.
 # The stage's config, controllers and input functions: common.smk.
-REACHING_CODE = (*MUSIM_CODE, "steps/musim_reaching.py", "tasks/musim_reaching.py")
-REACHING_ANALYSIS_CODE = (*MUSIM_ANALYSIS_CODE, "steps/musim_reaching.py",
-                          "tasks/musim_reaching.py", "train/musim_rollout.py")
-REACHING_FIGURE_CODE = ("steps/_musim.py", "steps/musim_reaching.py", "figures/p2_reaching.py",
-                        "figures/style.py")
 MUSIM_REACHING_TARGETS = [
     "results/p2_musim/models/musim_reaching_curves.nc",
     *expand("results/p2_musim/tables/reaching.{ext}", ext=("csv", "nc")),
@@ -35,7 +30,7 @@ rule train_musim_reaching:
         env=MUSIM["env"],
         reaching=REACHING_TASK,
         sac=REACHING_SAC,
-        code=code_version(*REACHING_CODE),
+        code=code_version("train_musim_reaching"),
     resources:
         mem_mb=2000,
     conda:
@@ -63,7 +58,7 @@ rule simulate_musim_reaching:
         reaching=REACHING_TASK,
         sac=REACHING_SAC,
         seed=REACHING_SAC["seed"],
-        code=code_version(*REACHING_CODE),
+        code=code_version("simulate_musim_reaching"),
     conda:
         ENV
     script:
@@ -85,7 +80,7 @@ rule evaluate_musim_reaching:
     params:
         reaching={k: REACHING[k] for k in ("movement_window_s", "baselines")},
         analysis={k: v for k, v in MUSIM["analysis"].items() if k != "baselines"},
-        code=code_version(*REACHING_ANALYSIS_CODE),
+        code=code_version("evaluate_musim_reaching"),
     conda:
         ENV
     script:
@@ -106,7 +101,7 @@ rule plot_p2_fig5:
     benchmark:
         "results/benchmarks/plot_p2_fig5/fig5.tsv",
     params:
-        code=code_version(*REACHING_FIGURE_CODE),
+        code=code_version("plot_p2_fig5"),
     conda:
         ENV
     script:

@@ -16,7 +16,7 @@ rule preprocess_session:
         task=lambda wc: SESSIONS[wc.session]["task"],
         subject=lambda wc: SESSIONS[wc.session]["subject"],
         options=lambda wc: config["preprocess"][SESSIONS[wc.session]["task"]],
-        code=code_version("steps/neural.py", "io/nwb.py", "preprocess/spikes.py"),
+        code=code_version("preprocess_session"),
     conda:
         ENV
     script:

@@ -1,9 +1,6 @@
 # P1 (Bu et al. 2026): train every E/I RNN controller, evaluate it, compare it with the monkeys.
 # The models and what each starts from: motorloop.train.p1_variants (docstring); P1, P1_MODELS
 # and the input functions of these rules live in common.smk.
-P1_CODE = ("steps/p1.py", "train/p1_variants.py", "train/supervised.py", "models/ei_rnn.py",
-           "models/task_net.py", "models/controller.py", "envs/arm.py", "tasks/reaching.py",
-           "tasks/minjerk.py", "device.py")
 
 
 wildcard_constraints:
@@ -35,7 +32,7 @@ rule train_model:
         # the torch device of the rules that run a model (checked by the step, on the machine
         # that runs it: a cluster's submit node needs no GPU)
         device=config["device"],
-        code=code_version(*P1_CODE),
+        code=code_version("train_model"),
     resources:
         mem_mb=2000,
     conda:
@@ -60,7 +57,7 @@ rule evaluate_behaviour:
         evaluation=P1["evaluation"],
         seed=P1["seed"],
         device=config["device"],
-        code=code_version(*P1_CODE, "train/evaluate.py"),
+        code=code_version("evaluate_behaviour"),
     conda:
         ENV
     script:
@@ -85,7 +82,7 @@ rule simulate_activity:
         evaluation=P1["evaluation"],
         seed=P1["seed"],
         device=config["device"],
-        code=code_version(*P1_CODE, "train/evaluate.py"),
+        code=code_version("simulate_activity"),
     conda:
         ENV
     script:
@@ -107,16 +104,11 @@ rule compare_model_monkey:
     params:
         method="{method}",
         options=lambda wc: config["analysis"][wc.method],
-        code=lambda wc: code_version("steps/p1.py", "compare.py", f"analysis/{wc.method}.py",
-                                     "analysis/pca.py", "analysis/_validation.py",
-                                     "train/evaluate.py"),
+        code=code_version("compare_model_monkey"),
     conda:
         ENV
     script:
         RUN_STEP
-
-
-P1_TABLE_CODE = ("steps/p1.py", "stats/bootstrap.py", "stats/rank_tests.py")
 
 
 rule make_table3:
@@ -134,7 +126,7 @@ rule make_table3:
     params:
         rows=table3_models(P1),
         bootstrap=config["analysis"]["bootstrap"],
-        code=code_version(*P1_TABLE_CODE),
+        code=code_version("make_table3"),
     conda:
         ENV
     script:
@@ -155,7 +147,7 @@ rule make_table4:
     params:
         rows=rtt_models(P1),
         bootstrap=config["analysis"]["bootstrap"],
-        code=code_version(*P1_TABLE_CODE),
+        code=code_version("make_table4"),
     conda:
         ENV
     script:
@@ -175,7 +167,7 @@ rule make_family_table:
     benchmark:
         "results/benchmarks/make_family_table/families.tsv",
     params:
-        code=code_version(*P1_TABLE_CODE),
+        code=code_version("make_family_table"),
     conda:
         ENV
     script:
@@ -195,7 +187,7 @@ rule make_dr_table:
     benchmark:
         "results/benchmarks/make_dr_table/dr_dsa.tsv",
     params:
-        code=code_version(*P1_TABLE_CODE),
+        code=code_version("make_dr_table"),
     conda:
         ENV
     script:
@@ -217,14 +209,11 @@ rule make_reverse_table:
         "results/benchmarks/make_reverse_table/reverse_transfer.tsv",
     params:
         models=reverse_transfer_models(),
-        code=code_version(*P1_TABLE_CODE),
+        code=code_version("make_reverse_table"),
     conda:
         ENV
     script:
         RUN_STEP
-
-
-P1_FIGURE_CODE = ("steps/p1.py", "figures/p1.py", "figures/style.py", "analysis/pca.py")
 
 
 rule plot_p1_fig3:
@@ -239,7 +228,7 @@ rule plot_p1_fig3:
     benchmark:
         "results/benchmarks/plot_p1_fig3/fig3.tsv",
     params:
-        code=code_version(*P1_FIGURE_CODE),
+        code=code_version("plot_p1_fig3"),
     conda:
         ENV
     script:
@@ -260,7 +249,7 @@ rule plot_p1_fig4:
         "results/benchmarks/plot_p1_fig4/fig4.tsv",
     params:
         jpca=config["analysis"]["jpca"],
-        code=code_version(*P1_FIGURE_CODE, "analysis/jpca.py", "compare.py"),
+        code=code_version("plot_p1_fig4"),
     conda:
         ENV
     script:
@@ -278,7 +267,7 @@ rule plot_p1_fig5:
         "results/benchmarks/plot_p1_fig5/fig5.tsv",
     params:
         sizes=sorted({*P1["sizes"], P1["model"]["n_units"]}),
-        code=code_version(*P1_FIGURE_CODE),
+        code=code_version("plot_p1_fig5"),
     conda:
         ENV
     script:
@@ -295,7 +284,7 @@ rule plot_p1_fig6:
     benchmark:
         "results/benchmarks/plot_p1_fig6/fig6.tsv",
     params:
-        code=code_version(*P1_FIGURE_CODE),
+        code=code_version("plot_p1_fig6"),
     conda:
         ENV
     script:
@@ -313,7 +302,7 @@ rule plot_p1_fig7:
     benchmark:
         "results/benchmarks/plot_p1_fig7/fig7.tsv",
     params:
-        code=code_version(*P1_FIGURE_CODE),
+        code=code_version("plot_p1_fig7"),
     conda:
         ENV
     script:

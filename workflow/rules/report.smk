@@ -46,7 +46,7 @@ rule summarise_benchmarks:
         # rules without a benchmark (cached between runs) are timed from their logs
         timed_by_log=[r.name for r in workflow.rules
                       if r.name in STAGE_OF_RULE and not r.benchmark],
-        code=code_version("steps/report.py"),
+        code=code_version("summarise_benchmarks"),
     conda:
         ENV
     script:

@@ -1,8 +1,6 @@
 # P3 robot (§2.6, §3.4): prior policies, MPC with a learned dynamics model, DTDM model update.
 
 ROBOT = config["robot"]
-ROBOT_CODE = ("steps/robot.py", "envs/lift.py", "train/prior_policy.py", "train/ddpg_her.py",
-              "models/dynamics.py", "train/mpc.py", "train/adaptation.py", "analysis/weibull.py")
 
 
 rule train_prior_policies:
@@ -19,7 +17,7 @@ rule train_prior_policies:
         env=ROBOT["env"],
         priors=ROBOT["priors"],
         seed=ROBOT["seed"],
-        code=code_version(*ROBOT_CODE),
+        code=code_version("train_prior_policies"),
     conda:
         ENV
     script:
@@ -43,7 +41,7 @@ rule run_robot_adaptation:
         mpc=ROBOT["mpc"],
         adaptation=ROBOT["adaptation"],
         seed=ROBOT["seed"],
-        code=code_version(*ROBOT_CODE),
+        code=code_version("run_robot_adaptation"),
     conda:
         ENV
     script:
@@ -62,7 +60,7 @@ rule plot_fig8:
     benchmark:
         "results/benchmarks/plot_fig8/fig8.tsv",
     params:
-        code=code_version("steps/robot.py", "figures/robot.py", "figures/style.py"),
+        code=code_version("plot_fig8"),
     conda:
         ENV
     script:
@@ -82,7 +80,7 @@ rule tabulate_robot:
     benchmark:
         "results/benchmarks/tabulate_robot/robot.tsv",
     params:
-        code=code_version("steps/robot.py", "figures/robot.py"),
+        code=code_version("tabulate_robot"),
     conda:
         ENV
     script:
