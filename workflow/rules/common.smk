@@ -1,5 +1,4 @@
 # Config validation, derived constants and input functions shared by every rule file.
-import hashlib
 from pathlib import Path
 
 import yaml

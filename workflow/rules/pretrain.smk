@@ -241,6 +241,7 @@ rule plot_p1_fig4:
         activity="results/p1_pretrain/activity/sr_dense.nc",
         comparisons=p1_comparison(table3_models(P1), "cca"),
         monkey_pairs="results/neural/analysis/cca_pairs.nc",
+        table3="results/p1_pretrain/tables/table3.nc",
     output:
         **p1_figure("fig4"),
     log:

@@ -566,12 +566,16 @@ def make_reverse_table(inputs, outputs, params):
 # figures
 
 
-def _draw(name, data, outputs, params, inputs):
-    from motorloop.figures import p1 as figures
+def _draw(plot, data, outputs, params, inputs):
+    """Write the plot data and the figure that ``plot`` (``plot_figN``) draws from them.
+
+    Each step passes its own drawing function, so that its code version reaches only that
+    function (motorloop.code_version), not every figure of the paper."""
     from motorloop.figures.style import save_figure
 
+    name = plot.__name__.removeprefix("plot_")
     write_artifact(data, outputs.data, attrs_for(f"plot_p1_{name}", params, inputs))
-    save_figure(getattr(figures, f"plot_{name}")(data), outputs.png)
+    save_figure(plot(data), outputs.png)
 
 
 def _behaviour(path):
@@ -584,16 +588,16 @@ def _activity(path):
 
 def plot_p1_fig3(inputs, outputs, params):
     """Fig. 3: SR reaches, tracking and endpoint error per density and test set, PCA."""
-    from motorloop.figures.p1 import fig3_data
+    from motorloop.figures.p1 import fig3_data, plot_fig3
 
     behaviours = {ds.attrs["model"]: ds for ds in map(_behaviour, inputs.behaviour)}
-    _draw("fig3", fig3_data(behaviours, _activity(inputs.activity)), outputs, params, inputs)
+    _draw(plot_fig3, fig3_data(behaviours, _activity(inputs.activity)), outputs, params, inputs)
 
 
 def plot_p1_fig4(inputs, outputs, params):
     """Fig. 4: CO zero-shot of SR Dense, its jPCA, CCA curves and AUCs of the Table 3 rows."""
     from motorloop.compare import compare
-    from motorloop.figures.p1 import fig4_data
+    from motorloop.figures.p1 import fig4_data, plot_fig4
 
     activity = _activity(inputs.activity)
     jpca, _ = compare("jpca", activity["rates"], **params["jpca"])
@@ -604,26 +608,26 @@ def plot_p1_fig4(inputs, outputs, params):
                      read_artifact(inputs.table3, dims={v: ("monkey", "model") for v in
                                                         ("mean", "ci_low", "ci_high")},
                                    attrs=("confidence_level",)))
-    _draw("fig4", data, outputs, params, inputs)
+    _draw(plot_fig4, data, outputs, params, inputs)
 
 
 def plot_p1_fig5(inputs, outputs, params):
     """Fig. 5: CC-AUC against model size."""
-    from motorloop.figures.p1 import fig5_data
+    from motorloop.figures.p1 import fig5_data, plot_fig5
 
-    _draw("fig5", fig5_data(_comparisons(inputs), params["sizes"]), outputs, params, inputs)
+    _draw(plot_fig5, fig5_data(_comparisons(inputs), params["sizes"]), outputs, params, inputs)
 
 
 def plot_p1_fig6(inputs, outputs, params):
     """Fig. 6: RTT trajectories and velocity profiles."""
-    from motorloop.figures.p1 import fig6_data
+    from motorloop.figures.p1 import fig6_data, plot_fig6
 
-    _draw("fig6", fig6_data(_behaviour(inputs[0])), outputs, params, inputs)
+    _draw(plot_fig6, fig6_data(_behaviour(inputs[0])), outputs, params, inputs)
 
 
 def plot_p1_fig7(inputs, outputs, params):
     """Fig. 7: DR trajectories, velocity profiles, CCA curves and AUCs."""
-    from motorloop.figures.p1 import fig7_data
+    from motorloop.figures.p1 import fig7_data, plot_fig7
 
     data = fig7_data(_behaviour(inputs.behaviour), _comparisons(inputs.comparisons))
-    _draw("fig7", data, outputs, params, inputs)
+    _draw(plot_fig7, data, outputs, params, inputs)
