@@ -54,6 +54,18 @@ def test_components_are_orthonormal():
     np.testing.assert_allclose(components @ components.T, np.eye(5), atol=1e-12)
 
 
+def test_component_signs_do_not_depend_on_the_data_sign():
+    # an axis's sign is free; scikit-learn fixes it (largest |loading| positive), so the same
+    # data give the same axes whatever sign the SVD returned on this CPU
+    matrix = np.random.default_rng(3).normal(size=(60, 6)) @ np.diag([5, 4, 3, 2, 1, 0.5])
+
+    fit, flipped = fit_pca(matrix, 4), fit_pca(-matrix, 4)
+
+    np.testing.assert_allclose(flipped.components, fit.components, atol=1e-12)
+    top = fit.components[np.arange(4), np.argmax(np.abs(fit.components), axis=1)]
+    assert np.all(top > 0)
+
+
 def test_dataarray_dims_are_matched_by_name_not_position():
     data = _activity(seed=4)
     labelled = xr.DataArray(data, dims=("condition", "time", "unit"))
