@@ -213,11 +213,16 @@ def test_changing_one_preprocessing_parameter_reruns_only_its_downstream(repo_co
                                      "summarise_benchmarks": 1, "all": 1}
 
 
-def test_editing_a_package_module_reruns_the_rules_that_use_it(repo_copy, tiny_run):
+def test_a_code_edit_reruns_the_rules_that_run_it_and_a_comment_reruns_nothing(repo_copy,
+                                                                               tiny_run):
     module = repo_copy / "src/motorloop/io/tables.py"
     original = module.read_text()
-    module.write_text(original + "\n# an edit\n")
+    assert original.count("    return frame\n") == 1  # the end of _read_table
     try:
+        module.write_text(original + "\n# an edit\n")
+        assert "Nothing to be done" in snakemake(repo_copy, tiny_run, "-n").stdout
+        module.write_text(original.replace("    return frame\n",
+                                           "    frame = frame.copy()\n    return frame\n"))
         result = snakemake(repo_copy, tiny_run, "-n")
     finally:
         module.write_text(original)
