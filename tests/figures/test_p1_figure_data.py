@@ -43,19 +43,25 @@ def _activity_and_jpca(rng, n_cond=4):
     return activity, jpca
 
 
-def test_fig4_auc_bars_are_table_3s_rows():
-    rng = np.random.default_rng(0)
+def _table3_and_inputs(seed, reverse=False):
+    """Comparisons, monkey rows, a Table 3 built by make_table3's code (monkeys and rows reversed
+    when ``reverse``, to differ from the figure's order), and SR Dense's activity and jPCA."""
+    rng = np.random.default_rng(seed)
     comparisons = _comparisons(rng)
     monkey_row = {s: pd.Series(rng.uniform(3.0, 4.0, len(names)), index=names)
                   for s, names in SESSIONS.items()}
-    # the table as make_table3 builds it, monkeys and rows in an order other than the figure's
+    order = (lambda items: list(items)[::-1]) if reverse else list
     table3 = xr.concat([_monkey_block(subject, sessions, monkey_row[subject], comparisons,
-                                      list(comparisons)[::-1], BOOTSTRAP)
-                        for subject, sessions in reversed(SESSIONS.items())], dim="monkey")
-    activity, jpca = _activity_and_jpca(rng)
+                                      order(comparisons), BOOTSTRAP)
+                        for subject, sessions in order(SESSIONS.items())], dim="monkey")
+    monkey = {s: row.to_numpy() for s, row in monkey_row.items()}
+    return comparisons, monkey, table3, *_activity_and_jpca(rng)
 
-    data = fig4_data(_behaviour(), activity, jpca, comparisons,
-                     {s: row.to_numpy() for s, row in monkey_row.items()}, table3)
+
+def test_fig4_auc_bars_are_table_3s_rows():
+    comparisons, monkey, table3, activity, jpca = _table3_and_inputs(0, reverse=True)
+
+    data = fig4_data(_behaviour(), activity, jpca, comparisons, monkey, table3)
 
     for subject in SESSIONS:
         for ours, theirs in (("auc_mean", "mean"), ("auc_ci_low", "ci_low"),
@@ -71,16 +77,8 @@ def test_fig4_auc_bars_are_table_3s_rows():
 
 
 def test_fig4_names_a_row_missing_from_table_3():
-    rng = np.random.default_rng(1)
-    comparisons = _comparisons(rng)
-    monkey_row = {s: pd.Series(rng.uniform(3.0, 4.0, len(names)), index=names)
-                  for s, names in SESSIONS.items()}
-    table3 = xr.concat([_monkey_block(subject, sessions, monkey_row[subject], comparisons,
-                                      list(comparisons), BOOTSTRAP)
-                        for subject, sessions in SESSIONS.items()], dim="monkey")
-    table3 = table3.drop_sel(model="co_single")
-    activity, jpca = _activity_and_jpca(rng)
+    comparisons, monkey, table3, activity, jpca = _table3_and_inputs(1)
 
     with pytest.raises(ValueError, match="table3: no row 'co_single'"):
-        fig4_data(_behaviour(), activity, jpca, comparisons,
-                  {s: row.to_numpy() for s, row in monkey_row.items()}, table3)
+        fig4_data(_behaviour(), activity, jpca, comparisons, monkey,
+                  table3.drop_sel(model="co_single"))
