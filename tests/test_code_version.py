@@ -258,17 +258,17 @@ def test_the_modules_the_old_lists_missed_are_reached(src):
     assert ("motorloop.train.musim_rollout", "kinematic_mse") in _reached_names(index,
                                                                                 "analyse_delay")
     for n in range(3, 8):  # the old lists named analysis/pca.py but not what it imports
-        reached = index.reached(f"plot_p1_fig{n}")
-        assert "motorloop.analysis.pca" not in reached or "motorloop.analysis._validation" in reached
-    assert "motorloop.analysis.pca" in index.reached("plot_p1_fig3")
+        reached = index.reached(f"plot_pretrain_fig{n}")
+        assert "motorloop.analysis.pca" not in reached or "motorloop.validation" in reached
+    assert "motorloop.analysis.pca" in index.reached("plot_pretrain_fig3")
     # and a step reaches only its own functions of its stage module
-    assert "motorloop.figures.p1" not in index.reached("train_model")
+    assert "motorloop.pretrain.figures" not in index.reached("train_model")
     assert not {name for module, name in _reached_names(index, "train_model")
-                if module == "motorloop.steps.p1" and name.startswith("plot_p1_")}
+                if module == "motorloop.steps.pretrain" and name.startswith("plot_p1_")}
     # and a figure rule only the drawing function it calls, not the paper's other figures
     for n in range(3, 8):
-        drawn = {name for module, name in _reached_names(index, f"plot_p1_fig{n}")
-                 if module == "motorloop.figures.p1" and name.startswith("plot_fig")}
+        drawn = {name for module, name in _reached_names(index, f"plot_pretrain_fig{n}")
+                 if module == "motorloop.pretrain.figures" and name.startswith("plot_fig")}
         assert drawn == {f"plot_fig{n}"}
 
 

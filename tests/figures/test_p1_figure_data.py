@@ -1,13 +1,13 @@
-"""P1 Fig. 4's CC-AUC bars carry Table 3's bootstrap CIs (motorloop.figures.p1.fig4_data)."""
+"""P1 Fig. 4's CC-AUC bars carry Table 3's bootstrap CIs (motorloop.pretrain.figures.fig4_data)."""
 
 import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
 
-from motorloop.figures.p1 import fig4_data, plot_fig4
+from motorloop.pretrain.figures import fig4_data, plot_fig4
 from motorloop.figures.style import layout_problems
-from motorloop.steps.p1 import _monkey_block
+from motorloop.steps.pretrain import _monkey_block
 
 SESSIONS = {"C": ["C_co_1", "C_co_2", "C_co_3"], "M": ["M_co_1", "M_co_2", "M_co_3", "M_co_4"]}
 BOOTSTRAP = {"n_boot": 500, "confidence_level": 0.9, "seed": 3}

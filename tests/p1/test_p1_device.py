@@ -19,11 +19,11 @@ from tests.p1.test_p1_steps import _named, _p1, _train, _train_params
 from motorloop.device import randn, resolve_device, to_cpu
 from motorloop.errors import InputError
 from motorloop.models.controller import build_controller
-from motorloop.steps import p1 as steps
+from motorloop.steps import pretrain as steps
 from motorloop.steps import run_step
 from motorloop.tasks.reaching import Timing, center_out_conditions, make_batch
 from motorloop.train.evaluate import behaviour
-from motorloop.train.p1_variants import ModelSpec
+from motorloop.pretrain.registry import ModelSpec
 from motorloop.train.supervised import TrainOptions, load_checkpoint, save_checkpoint, train
 
 cuda = pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")

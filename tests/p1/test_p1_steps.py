@@ -13,8 +13,8 @@ from tests.conftest import ROOT
 
 from motorloop.errors import InputError
 from motorloop.io.artifacts import provenance, write_artifact
-from motorloop.steps import p1 as steps
-from motorloop.train.p1_variants import model_specs, task_settings
+from motorloop.steps import pretrain as steps
+from motorloop.pretrain.registry import model_specs, task_settings
 
 
 def _named(**groups):

@@ -4,7 +4,7 @@ import pytest
 import yaml
 from tests.conftest import ROOT
 
-from motorloop.train.p1_variants import (
+from motorloop.pretrain.registry import (
     behaviour_test_sets,
     dr_models,
     model_specs,
@@ -80,7 +80,7 @@ def test_a_config_without_the_dense_reference_is_refused(p1):
 
 
 def test_evaluation_settings_follow_the_test_sets(p1):
-    from motorloop.train.p1_variants import evaluation_settings
+    from motorloop.pretrain.registry import evaluation_settings
 
     specs = model_specs(p1)
     sr = evaluation_settings(specs["sr_dense"], p1["tasks"])

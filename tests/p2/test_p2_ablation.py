@@ -13,7 +13,7 @@ from motorloop.io.artifacts import read_artifact
 from motorloop.models.musim_controller import MuSimPolicy, ablated_policy
 from motorloop.steps._musim import recorded_env
 from motorloop.steps.musim import simulate_musim, train_musim
-from motorloop.steps.musim_ablation import _ablation_plan, ablate_musim, plot_p2_fig4
+from motorloop.steps.musim_ablation import _ablation_plan, ablate_musim, plot_musim_fig4
 
 # every channel on, so that each feedback group has something to remove
 CHANNELS = {c: True for c in ("muscle_activation", "muscle_length", "muscle_velocity",
@@ -191,8 +191,8 @@ def test_the_intact_run_is_simulate_musims_and_the_table_scores_every_run(traine
 def test_the_intact_jpca_is_fig2s_pooled_jpca_of_the_same_controller(trained):
     """Figs. 2 and 4 fit jPCA to the same normalised rates: the intact run's numbers are the
     pooled fit that jpca_musim reports."""
-    from motorloop.tasks.cycling import speed_splits
-    from motorloop.tasks.cycling_dynamics import cycling_jpca
+    from motorloop.musim.cycling import speed_splits
+    from motorloop.musim.dynamics import cycling_jpca
 
     tmp, inputs = trained
     table = pd.read_csv(_ablate(tmp, inputs).csv, keep_default_na=False, na_values=[""])
@@ -216,7 +216,7 @@ def test_fig4_draws_from_the_ablations_and_repeats_exactly(trained):
     for k in range(2):
         fig = Namedlist(fromdict={"png": str(tmp / f"fig4_{k}.png"),
                                   "data": str(tmp / f"fig4_{k}.nc")})
-        plot_p2_fig4(Namedlist(fromdict={"activity": out.activity, "table": out.nc}), fig,
+        plot_musim_fig4(Namedlist(fromdict={"activity": out.activity, "table": out.nc}), fig,
                      params)
         figs.append(read_artifact(fig.data).drop_attrs())
     xr.testing.assert_identical(*figs)
@@ -227,7 +227,7 @@ def test_fig4_draws_from_the_ablations_and_repeats_exactly(trained):
     shares = data["angle_fraction"].sum("angle")
     assert np.allclose(shares.values[np.isfinite(shares.values)], 1.0)
     with pytest.raises(InputError, match=r"config: musim.ablations.figure_speeds: \[0, 3\]"):
-        plot_p2_fig4(Namedlist(fromdict={"activity": out.activity, "table": out.nc}),
+        plot_musim_fig4(Namedlist(fromdict={"activity": out.activity, "table": out.nc}),
                      Namedlist(fromdict={"png": str(tmp / "x.png"), "data": str(tmp / "x.nc")}),
                      {**params, "figure_speeds": [0, 3]})
     assert not (tmp / "x.png").exists() and not (tmp / "x.nc").exists()

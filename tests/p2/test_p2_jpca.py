@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from motorloop.tasks.cycling_dynamics import JPCA_SCORES, cycling_jpca, soft_normalised
+from motorloop.musim.dynamics import JPCA_SCORES, cycling_jpca, soft_normalised
 
 DT = 0.01
 SPEEDS = [0.5, 1.0, 1.5, 2.0]

@@ -11,7 +11,7 @@ from tests.p2.test_p2_jpca_ellipses import SPEEDS, circles
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
-from motorloop.steps.musim_dynamics import ellipses_musim, jpca_musim, plot_p2_fig2
+from motorloop.steps.musim_dynamics import ellipses_musim, jpca_musim, plot_musim_fig2
 
 SPLITS = ["train", "interpolated", "train", "extrapolated"]
 JPCA = {"n_pcs": 4, "windows_ms": [150, 620], "subtract_cross_condition_mean": False,
@@ -133,7 +133,7 @@ def test_figure_2_plots_every_model_of_the_neural_fit_table(tmp_path):
                                  "ellipses": _ellipses(tmp_path, inputs)[0]})
     outputs = Namedlist(fromdict={"png": str(tmp_path / "fig2.png"),
                                   "data": str(tmp_path / "fig2.nc")})
-    plot_p2_fig2(inputs, outputs, {})
+    plot_musim_fig2(inputs, outputs, {})
     data = read_artifact(outputs.data)
     assert data["lra_model"].values.tolist() == ["musim", "emg", "openloop"]
     np.testing.assert_allclose(data["lra_r2"].sel(lra_model="openloop"), 0.3)

@@ -12,7 +12,7 @@ from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact
 from motorloop.steps._common import attrs_for
 from motorloop.steps.musim import compare_musim
-from motorloop.tasks.cycling import neural_fit_table
+from motorloop.musim.cycling import neural_fit_table
 
 SPLITS = ["train", "train", "interpolated", "train", "train", "extrapolated", "extrapolated",
           "extrapolated"]

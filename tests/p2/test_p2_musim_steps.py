@@ -10,7 +10,7 @@ from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact
 from motorloop.steps._common import attrs_for
 from motorloop.steps.musim import evaluate_musim, simulate_musim, train_musim
-from motorloop.tasks.cycling import kinematics_table, speed_splits
+from motorloop.musim.cycling import kinematics_table, speed_splits
 
 SPEEDS = [0.5, 1.0, 1.5]
 ENV = {"model": "arm26", "reward": "musim", "w_d": 5.0, "reward_base": 1000.0,

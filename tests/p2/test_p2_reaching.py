@@ -15,11 +15,11 @@ from motorloop.io.artifacts import read_artifact, write_artifact
 from motorloop.steps._common import attrs_for
 from motorloop.steps.musim_reaching import (
     evaluate_musim_reaching,
-    plot_p2_fig5,
+    plot_musim_fig5,
     simulate_musim_reaching,
     train_musim_reaching,
 )
-from motorloop.tasks.musim_reaching import (
+from motorloop.musim.reaching import (
     Controller,
     lra_r2,
     movement_period,
@@ -330,7 +330,7 @@ def test_simulate_evaluate_and_plot_every_controller(trained, tmp_path):
     assert read_artifact(out.nc).attrs["mse_disparity_n"] == 4
     figure = Namedlist(fromdict={"png": str(tmp_path / "fig5.png"),
                                  "data": str(tmp_path / "fig5.nc")})
-    plot_p2_fig5(Namedlist(fromdict={"table": out.nc, "activity": str(activity["reaching"]),
+    plot_musim_fig5(Namedlist(fromdict={"table": out.nc, "activity": str(activity["reaching"]),
                                      "recordings": str(recordings)}), figure, {})
     data = read_artifact(figure.data)
     np.testing.assert_allclose(data.recorded_hand.values, _reaches() / 10)  # cm

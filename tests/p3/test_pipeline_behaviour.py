@@ -1,5 +1,5 @@
 """P3 behaviour pipeline: conditions, lift states per trial, exclusions, state and distance
-distributions, W_i / W_e per subject (motorloop.analysis.dtdm)."""
+distributions, W_i / W_e per subject (motorloop.dtdm.pipeline)."""
 
 import numpy as np
 import pytest
@@ -7,7 +7,7 @@ import xarray as xr
 import yaml
 from tests.conftest import ROOT
 
-from motorloop.analysis import dtdm
+from motorloop.dtdm import pipeline as dtdm
 from motorloop.analysis.weibull import distributional_errors, pairwise_distances
 from motorloop.errors import InputError
 from motorloop.preprocess.kinematics import LiftCriteria, lift_state

@@ -1,5 +1,5 @@
 """P3 beta pipeline: validation, ROI sets, treelet features, beta-distance Weibulls per FIR bin,
-lift bins, t-tests and PCA curves (motorloop.analysis.dtdm)."""
+lift bins, t-tests and PCA curves (motorloop.dtdm.pipeline)."""
 
 import numpy as np
 import pytest
@@ -8,7 +8,7 @@ import yaml
 from scipy import stats
 from tests.conftest import ROOT
 
-from motorloop.analysis import dtdm
+from motorloop.dtdm import pipeline as dtdm
 from motorloop.errors import InputError
 
 CFG = yaml.safe_load((ROOT / "config.yaml").read_text())["dtdm"]

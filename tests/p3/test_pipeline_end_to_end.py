@@ -20,7 +20,7 @@ import xarray as xr
 import yaml
 from tests.conftest import ROOT
 
-from motorloop.analysis import dtdm
+from motorloop.dtdm import pipeline as dtdm
 from motorloop.preprocess.kinematics import LiftCriteria
 from motorloop.stats.rank_tests import anderson_darling
 from motorloop.steps._common import seed_for

@@ -1,4 +1,4 @@
-"""P3 figure data functions (motorloop.figures.p3): what is drawn, computed exactly."""
+"""P3 figure data functions (motorloop.dtdm.figures): what is drawn, computed exactly."""
 
 import matplotlib.figure
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 import xarray as xr
 from scipy import stats
 
-from motorloop.figures import p3
+from motorloop.dtdm import figures as p3
 
 
 def _error_weibulls():

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from motorloop.analysis import dtdm
+from motorloop.dtdm import pipeline as dtdm
 from motorloop.errors import InputError
 
 

@@ -6,7 +6,7 @@ import torch
 import xarray as xr
 
 from motorloop.envs.lift import OBS_DIM, LiftEnv
-from motorloop.figures.robot import fig8_data, plot_fig8, robot_table
+from motorloop.dtdm.robot_figures import fig8_data, plot_dtdm_fig8, robot_table
 from motorloop.train.adaptation import run_adaptation
 from motorloop.train.prior_policy import GaussianPolicy
 
@@ -78,7 +78,7 @@ def test_fig8_data_averages_the_last_window_of_each_controller(result):
 
 
 def test_plot_fig8_and_table_have_one_entry_per_arm(result):
-    fig = plot_fig8(fig8_data(result))
+    fig = plot_dtdm_fig8(fig8_data(result))
     assert len(fig.axes) == 2
     priors = xr.Dataset({"success_rate": ("prior", [0.9, 0.8])},
                         coords={"prior": ["centred", "off_centre"]})

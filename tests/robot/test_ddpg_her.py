@@ -208,7 +208,7 @@ def _step_params(config, **priors):
 
 
 def test_train_prior_policies_step_runs_ddpg_her_and_saves_loadable_priors(config, tmp_path):
-    from motorloop.steps.robot import train_prior_policies
+    from motorloop.steps.dtdm_robot import train_prior_policies
 
     outputs = SimpleNamespace(priors=str(tmp_path / "priors.pt"),
                               report=str(tmp_path / "priors.nc"))
@@ -221,7 +221,7 @@ def test_train_prior_policies_step_runs_ddpg_her_and_saves_loadable_priors(confi
 
 
 def test_step_reports_a_bad_method_or_setting_as_a_config_error(config, tmp_path):
-    from motorloop.steps.robot import train_prior_policies
+    from motorloop.steps.dtdm_robot import train_prior_policies
 
     outputs = SimpleNamespace(priors=str(tmp_path / "p.pt"), report=str(tmp_path / "p.nc"))
     with pytest.raises(InputError, match="robot.priors.method.*ddpg_her"):

@@ -30,7 +30,7 @@ FIGURES = {
     "p2_musim/figures/fig4": "p2_ablation:plot_fig4",
     "p2_musim/figures/fig5": "p2_reaching:plot_fig5",
     **{f"p3_dtdm/figures/fig{n}": f"p3:plot_fig{n}" for n in (1, 2, 4, 5, 6, 7)},
-    "p3_dtdm/figures/fig8": "robot:plot_fig8",
+    "p3_dtdm/figures/fig8": "robot:plot_dtdm_fig8",
 }
 
 

@@ -9,7 +9,7 @@ import torch
 import yaml
 
 from motorloop.io.artifacts import read_artifact
-from motorloop.train.p1_variants import model_specs, table3_models
+from motorloop.pretrain.registry import model_specs, table3_models
 from tests.conftest import ROOT
 from tests.workflow.conftest import snakemake
 

@@ -32,7 +32,7 @@ def test_jpca_ellipses_and_figure_2_of_the_musim_controller(tiny_run, config):
     assert ellipses["speed_hz"].values.tolist() == speeds
     assert (tiny_run / P2 / "figures/fig2.png").stat().st_size > 0
     read_artifact(tiny_run / P2 / "figures/fig2.nc", dims={"lra_r2": ("lra_split", "lra_model")})
-    for rule in ("jpca_musim", "ellipses_musim", "plot_p2_fig2"):
+    for rule in ("jpca_musim", "ellipses_musim", "plot_musim_fig2"):
         assert list((tiny_run / "results/logs" / rule).glob("*.log")), rule
 
 

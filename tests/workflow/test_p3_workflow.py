@@ -16,7 +16,7 @@ P3 = "results/p3_dtdm"
 FIGURES = ("fig1", "fig2", "fig4", "fig5", "fig6", "fig7")
 RULES = ("compute_lift_states", "compare_state_distributions", "fit_error_distributions",
          "transform_betas", "compare_beta_distributions", "relate_errors_to_betas",
-         "tabulate_p3_stats")
+         "tabulate_dtdm_stats")
 
 
 def test_p3_results_contract(tiny_run):
@@ -63,7 +63,7 @@ def test_every_subject_is_counted_in_the_exclusion_table(tiny_run):
 def test_changing_the_cvar_level_reruns_only_what_depends_on_it(repo_copy, tiny_run):
     result = snakemake(repo_copy, tiny_run, "-n", "--config", "dtdm={cvar_alpha: 0.2}")
     assert _planned_jobs(result) == {"fit_error_distributions": 1, "relate_errors_to_betas": 1,
-                                     "tabulate_p3_stats": 1, "plot_p3_figure": 3,
+                                     "tabulate_dtdm_stats": 1, "plot_dtdm_figure": 3,
                                      "summarise_benchmarks": 1, "all": 1}
 
 

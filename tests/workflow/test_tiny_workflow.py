@@ -202,11 +202,11 @@ def test_changing_one_preprocessing_parameter_reruns_only_its_downstream(repo_co
     # and the two reverse transfers; DSA: Table 3 rows, CO tuned and the reverse transfers),
     # and what reads them
     p1 = {"compare_model_monkey": 10 + 8, "make_table3": 1, "make_family_table": 1,
-          "make_reverse_table": 1, "plot_p1_fig4": 1, "plot_p1_fig5": 1}
+          "make_reverse_table": 1, "plot_pretrain_fig4": 1, "plot_pretrain_fig5": 1}
     # P2: the reaching µSim is trained on a CO session, so all of its stage reruns (4
     # controllers: trained, snapshots, cycling, random)
     p2 = {"train_musim_reaching": 1, "simulate_musim_reaching": 4,
-          "evaluate_musim_reaching": 1, "plot_p2_fig5": 1}
+          "evaluate_musim_reaching": 1, "plot_musim_fig5": 1}
     assert _planned_jobs(result) == {"preprocess_session": 4, "plot_pca_trajectories": 1,
                                      "jpca_sessions": 1, "compare_session_pairs": 2,
                                      "tabulate_monkey_alignment": 1, **p1, **p2,
@@ -229,7 +229,7 @@ def test_a_code_edit_reruns_the_rules_that_run_it_and_a_comment_reruns_nothing(r
     # the ingested tables feed the P3 stage, so its rules rerun after the ingestion rules
     p3 = {"compute_lift_states": 1, "compare_state_distributions": 1,
           "fit_error_distributions": 1, "transform_betas": 1, "compare_beta_distributions": 1,
-          "relate_errors_to_betas": 1, "tabulate_p3_stats": 1, "plot_p3_figure": 6}
+          "relate_errors_to_betas": 1, "tabulate_dtdm_stats": 1, "plot_dtdm_figure": 6}
     assert _planned_jobs(result) == {"ingest_betas": 1, "ingest_lift_kinematics": 1, **p3,
                                      "summarise_benchmarks": 1, "all": 1}
 

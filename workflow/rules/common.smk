@@ -4,8 +4,8 @@ from pathlib import Path
 import yaml
 
 from motorloop.config import check_config, load_schema
-from motorloop.tasks.musim_reaching import snapshot_rounds
-from motorloop.train.p1_variants import (dr_models, evaluation_settings, model_specs,
+from motorloop.musim.reaching import snapshot_rounds
+from motorloop.pretrain.registry import (dr_models, evaluation_settings, model_specs,
                                          reverse_transfer_models, rtt_models, size_models,
                                          table3_models, task_settings)
 
@@ -119,11 +119,11 @@ P1 = config["p1"]
 P1_MODELS = model_specs(P1)
 
 
-def p1_spec(wildcards):
+def pretrain_spec(wildcards):
     return vars(P1_MODELS[wildcards.model]).copy()
 
 
-def p1_training_inputs(wildcards):
+def pretrain_training_inputs(wildcards):
     """The parent model a fine-tuned model starts from, or its committed checkpoint."""
     spec = P1_MODELS[wildcards.model]
     inputs = {}
@@ -134,24 +134,24 @@ def p1_training_inputs(wildcards):
     return inputs
 
 
-def p1_model_file(wildcards):
+def pretrain_model_file(wildcards):
     return f"results/p1_pretrain/models/{wildcards.model}.pt"
 
 
-def p1_comparison_sessions(wildcards):
+def pretrain_comparison_sessions(wildcards):
     task = P1_MODELS[wildcards.model].comparison_task
     return expand("results/neural/sessions/{session}.nc", session=sessions_of(task))
 
 
-def p1_comparison(models, method):
+def pretrain_comparison(models, method):
     return expand("results/p1_pretrain/comparisons/{model}_{method}.nc", model=models,
                   method=method)
 
 
-def p1_figure(name):
+def pretrain_figure(name):
     """The outputs of one P1 figure rule: the PNG (in the report, captioned) and its plot data."""
     return {"png": report(f"results/p1_pretrain/figures/{name}.png",
-                          caption=f"../report/p1_{name}.rst", category=P1_CATEGORY,
+                          caption=f"../report/pretrain_{name}.rst", category=P1_CATEGORY,
                           subcategory="Figures", labels={"figure": name}),
             "data": f"results/p1_pretrain/figures/{name}.nc"}
 

@@ -12,7 +12,7 @@ P3_ARTIFACTS = dict(
     beta_weibulls=f"{P3}/betas/beta_weibulls.nc",
     relations=f"{P3}/relations.nc",
 )
-# figure -> the artifacts its data function (motorloop.figures.p3.FIGURES) takes, in order
+# figure -> the artifacts its data function (motorloop.dtdm.figures.FIGURES) takes, in order
 P3_FIGURE_INPUTS = dict(
     fig1=("beta_weibulls", "relations"),
     fig2=("features",),
@@ -210,7 +210,7 @@ rule relate_errors_to_betas:
         RUN_STEP
 
 
-rule tabulate_p3_stats:
+rule tabulate_dtdm_stats:
     input:
         f"{P3}/behaviour/state_tests.nc",
         f"{P3}/behaviour/error_weibulls.nc",
@@ -218,42 +218,42 @@ rule tabulate_p3_stats:
         f"{P3}/relations.nc",
         f"{P3}/betas/features.nc",
     output:
-        csv=report(f"{P3}/tables/stats.csv", caption="../report/p3_stats.rst",
+        csv=report(f"{P3}/tables/stats.csv", caption="../report/dtdm_stats.rst",
                    category=P3_CATEGORY, subcategory="Tables", labels={"table": "stats"}),
         nc=f"{P3}/tables/stats.nc",
-        subjects_csv=report(f"{P3}/tables/subjects.csv", caption="../report/p3_subjects.rst",
+        subjects_csv=report(f"{P3}/tables/subjects.csv", caption="../report/dtdm_subjects.rst",
                             category=P3_CATEGORY, subcategory="Tables",
                             labels={"table": "subjects"}),
         subjects_nc=f"{P3}/tables/subjects.nc",
     log:
-        "results/logs/tabulate_p3_stats/stats.log",
+        "results/logs/tabulate_dtdm_stats/stats.log",
     benchmark:
-        "results/benchmarks/tabulate_p3_stats/stats.tsv",
+        "results/benchmarks/tabulate_dtdm_stats/stats.tsv",
     params:
-        code=code_version("tabulate_p3_stats"),
+        code=code_version("tabulate_dtdm_stats"),
     conda:
         ENV
     script:
         RUN_STEP
 
 
-rule plot_p3_figure:
+rule plot_dtdm_figure:
     input:
         lambda wc: [P3_ARTIFACTS[name] for name in P3_FIGURE_INPUTS[wc.fig]],
     output:
-        png=report(f"{P3}/figures/{{fig}}.png", caption="../report/p3_figure.rst",
+        png=report(f"{P3}/figures/{{fig}}.png", caption="../report/dtdm_figure.rst",
                    category=P3_CATEGORY, subcategory="Figures", labels={"figure": "{fig}"}),
         data=f"{P3}/figures/{{fig}}.nc",
     log:
-        "results/logs/plot_p3_figure/{fig}.log",
+        "results/logs/plot_dtdm_figure/{fig}.log",
     benchmark:
-        "results/benchmarks/plot_p3_figure/{fig}.tsv",
+        "results/benchmarks/plot_dtdm_figure/{fig}.tsv",
     wildcard_constraints:
         fig="|".join(P3_FIGURE_INPUTS),
     params:
         figure="{fig}",
         options=lambda wc: DTDM["figures"].get(wc.fig, {}),
-        code=code_version("plot_p3_figure"),
+        code=code_version("plot_dtdm_figure"),
     conda:
         ENV
     script:

@@ -85,7 +85,7 @@ rule evaluate_musim:
                         controller=MUSIM_CONTROLLERS),
         recordings=musim_recordings(),
     output:
-        csv=report("results/p2_musim/tables/kinematics.csv", caption="../report/p2_kinematics.rst",
+        csv=report("results/p2_musim/tables/kinematics.csv", caption="../report/musim_kinematics.rst",
                    category=P2_CATEGORY, subcategory="Tables", labels={"table": "kinematics"}),
         nc="results/p2_musim/tables/kinematics.nc",
     log:
@@ -132,7 +132,7 @@ rule compare_musim:
         openloop="results/p2_musim/activity/openloop.nc",
         recordings=musim_recordings(),
     output:
-        csv=report("results/p2_musim/tables/neural_fit.csv", caption="../report/p2_neural_fit.rst",
+        csv=report("results/p2_musim/tables/neural_fit.csv", caption="../report/musim_neural_fit.rst",
                    category=P2_CATEGORY, subcategory="Tables", labels={"table": "neural fit"}),
         nc="results/p2_musim/tables/neural_fit.nc",
     log:
@@ -154,7 +154,7 @@ rule compare_nusim:
         musim="results/p2_musim/activity/musim.nc",
         recordings=musim_recordings(),
     output:
-        csv=report("results/p2_musim/tables/nusim_fit.csv", caption="../report/p2_nusim_fit.rst",
+        csv=report("results/p2_musim/tables/nusim_fit.csv", caption="../report/musim_nusim_fit.rst",
                    category=P2_CATEGORY, subcategory="Tables", labels={"table": "ηµSim fit"}),
         nc="results/p2_musim/tables/nusim_fit.nc",
     log:
@@ -177,7 +177,7 @@ rule analyse_delay:
         delayed="results/p2_musim/activity/musim_delay.nc",
         undelayed="results/p2_musim/activity/musim.nc",
     output:
-        csv=report("results/p2_musim/tables/delay.csv", caption="../report/p2_delay.rst",
+        csv=report("results/p2_musim/tables/delay.csv", caption="../report/musim_delay.rst",
                    category=P2_CATEGORY, subcategory="Tables", labels={"table": "delay"}),
         nc="results/p2_musim/tables/delay.nc",
     log:
@@ -193,22 +193,22 @@ rule analyse_delay:
         RUN_STEP
 
 
-rule plot_p2_fig3:
+rule plot_musim_fig3:
     input:
         nusim="results/p2_musim/activity/nusim.nc",
         recordings=musim_recordings(),
         fit="results/p2_musim/tables/nusim_fit.csv",
     output:
-        png=report("results/p2_musim/figures/fig3.png", caption="../report/p2_fig3.rst",
+        png=report("results/p2_musim/figures/fig3.png", caption="../report/musim_fig3.rst",
                    category=P2_CATEGORY, subcategory="Figures", labels={"figure": "fig3"}),
         data="results/p2_musim/figures/fig3.nc",
     log:
-        "results/logs/plot_p2_fig3/fig3.log",
+        "results/logs/plot_musim_fig3/fig3.log",
     benchmark:
-        "results/benchmarks/plot_p2_fig3/fig3.tsv"
+        "results/benchmarks/plot_musim_fig3/fig3.tsv"
     params:
         nusim=MUSIM["nusim"],
-        code=code_version("plot_p2_fig3"),
+        code=code_version("plot_musim_fig3"),
     conda:
         ENV
     script:
@@ -223,7 +223,7 @@ rule jpca_musim:
         recordings=musim_recordings(),
     output:
         csv=report("results/p2_musim/tables/jpca_{controller}.csv",
-                   caption="../report/p2_jpca.rst", category=P2_CATEGORY, subcategory="Tables",
+                   caption="../report/musim_jpca.rst", category=P2_CATEGORY, subcategory="Tables",
                    labels={"table": "jpca", "controller": "{controller}"}),
         nc="results/p2_musim/tables/jpca_{controller}.nc",
         plot="results/p2_musim/dynamics/jpca_{controller}.nc",
@@ -263,7 +263,7 @@ rule ellipses_musim:
         RUN_STEP
 
 
-rule plot_p2_fig2:
+rule plot_musim_fig2:
     input:
         activity="results/p2_musim/activity/musim.nc",
         recordings=musim_recordings(),
@@ -273,15 +273,15 @@ rule plot_p2_fig2:
         jpca_plot="results/p2_musim/dynamics/jpca_musim.nc",
         ellipses="results/p2_musim/dynamics/ellipses_musim.nc",
     output:
-        png=report("results/p2_musim/figures/fig2.png", caption="../report/p2_fig2.rst",
+        png=report("results/p2_musim/figures/fig2.png", caption="../report/musim_fig2.rst",
                    category=P2_CATEGORY, subcategory="Figures", labels={"figure": "fig2"}),
         data="results/p2_musim/figures/fig2.nc",
     log:
-        "results/logs/plot_p2_fig2/fig2.log",
+        "results/logs/plot_musim_fig2/fig2.log",
     benchmark:
-        "results/benchmarks/plot_p2_fig2/fig2.tsv",
+        "results/benchmarks/plot_musim_fig2/fig2.tsv",
     params:
-        code=code_version("plot_p2_fig2"),
+        code=code_version("plot_musim_fig2"),
     conda:
         ENV
     script:
@@ -308,7 +308,7 @@ rule ablate_musim:
         recordings=musim_recordings(),
     output:
         activity="results/p2_musim/activity/ablations.nc",
-        csv=report("results/p2_musim/tables/ablations.csv", caption="../report/p2_ablations.rst",
+        csv=report("results/p2_musim/tables/ablations.csv", caption="../report/musim_ablations.rst",
                    category=P2_CATEGORY, subcategory="Tables", labels={"table": "ablations"}),
         nc="results/p2_musim/tables/ablations.nc",
     log:
@@ -328,22 +328,22 @@ rule ablate_musim:
         RUN_STEP
 
 
-rule plot_p2_fig4:
+rule plot_musim_fig4:
     input:
         activity="results/p2_musim/activity/ablations.nc",
         table="results/p2_musim/tables/ablations.nc",
     output:
-        png=report("results/p2_musim/figures/fig4.png", caption="../report/p2_fig4.rst",
+        png=report("results/p2_musim/figures/fig4.png", caption="../report/musim_fig4.rst",
                    category=P2_CATEGORY, subcategory="Figures", labels={"figure": "fig4"}),
         data="results/p2_musim/figures/fig4.nc",
     log:
-        "results/logs/plot_p2_fig4/fig4.log",
+        "results/logs/plot_musim_fig4/fig4.log",
     benchmark:
-        "results/benchmarks/plot_p2_fig4/fig4.tsv",
+        "results/benchmarks/plot_musim_fig4/fig4.tsv",
     params:
         jpca=MUSIM_ABLATION["jpca"],
         figure_speeds=MUSIM_ABLATION["figure_speeds"],
-        code=code_version("plot_p2_fig4"),
+        code=code_version("plot_musim_fig4"),
     conda:
         ENV
     script:

@@ -70,7 +70,7 @@ rule evaluate_musim_reaching:
         **{c: f"results/p2_musim/activity/reaching_{c}.nc" for c in REACHING_CONTROLLERS},
         recordings=musim_reaching_recordings(),
     output:
-        csv=report("results/p2_musim/tables/reaching.csv", caption="../report/p2_reaching.rst",
+        csv=report("results/p2_musim/tables/reaching.csv", caption="../report/musim_reaching.rst",
                    category=P2_CATEGORY, subcategory="Tables", labels={"table": "reaching"}),
         nc="results/p2_musim/tables/reaching.nc",
     log:
@@ -87,21 +87,21 @@ rule evaluate_musim_reaching:
         RUN_STEP
 
 
-rule plot_p2_fig5:
+rule plot_musim_fig5:
     input:
         table="results/p2_musim/tables/reaching.nc",
         activity="results/p2_musim/activity/reaching_reaching.nc",
         recordings=musim_reaching_recordings(),
     output:
-        png=report("results/p2_musim/figures/fig5.png", caption="../report/p2_fig5.rst",
+        png=report("results/p2_musim/figures/fig5.png", caption="../report/musim_fig5.rst",
                    category=P2_CATEGORY, subcategory="Figures", labels={"figure": "fig5"}),
         data="results/p2_musim/figures/fig5.nc",
     log:
-        "results/logs/plot_p2_fig5/fig5.log",
+        "results/logs/plot_musim_fig5/fig5.log",
     benchmark:
-        "results/benchmarks/plot_p2_fig5/fig5.tsv",
+        "results/benchmarks/plot_musim_fig5/fig5.tsv",
     params:
-        code=code_version("plot_p2_fig5"),
+        code=code_version("plot_musim_fig5"),
     conda:
         ENV
     script:

@@ -1,5 +1,5 @@
 # P1 (Bu et al. 2026): train every E/I RNN controller, evaluate it, compare it with the monkeys.
-# The models and what each starts from: motorloop.train.p1_variants (docstring); P1, P1_MODELS
+# The models and what each starts from: motorloop.pretrain.registry (docstring); P1, P1_MODELS
 # and the input functions of these rules live in common.smk.
 
 
@@ -9,7 +9,7 @@ wildcard_constraints:
 
 rule train_model:
     input:
-        unpack(p1_training_inputs),
+        unpack(pretrain_training_inputs),
     output:
         model="results/p1_pretrain/models/{model}.pt",
         curves="results/p1_pretrain/models/{model}_curves.nc",
@@ -20,7 +20,7 @@ rule train_model:
     cache:
         "omit-software"
     params:
-        spec=p1_spec,
+        spec=pretrain_spec,
         model=P1["model"],
         training=lambda wc: {**P1["training"],
                              "weights": {P1_MODELS[wc.model].loss_key:
@@ -43,7 +43,7 @@ rule train_model:
 
 rule evaluate_behaviour:
     input:
-        model=p1_model_file,
+        model=pretrain_model_file,
     output:
         "results/p1_pretrain/behaviour/{model}.nc",
     log:
@@ -51,7 +51,7 @@ rule evaluate_behaviour:
     benchmark:
         "results/benchmarks/evaluate_behaviour/{model}.tsv",
     params:
-        spec=p1_spec,
+        spec=pretrain_spec,
         model=P1["model"],
         tasks=lambda wc: evaluation_settings(P1_MODELS[wc.model], P1["tasks"]),
         evaluation=P1["evaluation"],
@@ -66,7 +66,7 @@ rule evaluate_behaviour:
 
 rule simulate_activity:
     input:
-        model=p1_model_file,
+        model=pretrain_model_file,
     output:
         "results/p1_pretrain/activity/{model}.nc",
     log:
@@ -76,7 +76,7 @@ rule simulate_activity:
     cache:
         "omit-software"
     params:
-        spec=p1_spec,
+        spec=pretrain_spec,
         model=P1["model"],
         tasks=lambda wc: evaluation_settings(P1_MODELS[wc.model], P1["tasks"]),
         evaluation=P1["evaluation"],
@@ -92,7 +92,7 @@ rule simulate_activity:
 rule compare_model_monkey:
     input:
         activity="results/p1_pretrain/activity/{model}.nc",
-        sessions=p1_comparison_sessions,
+        sessions=pretrain_comparison_sessions,
     output:
         "results/p1_pretrain/comparisons/{model}_{method}.nc",
     log:
@@ -114,9 +114,9 @@ rule compare_model_monkey:
 rule make_table3:
     input:
         monkey_pairs="results/neural/analysis/cca_pairs.nc",
-        models=p1_comparison(table3_models(P1), "cca"),
+        models=pretrain_comparison(table3_models(P1), "cca"),
     output:
-        csv=report("results/p1_pretrain/tables/table3.csv", caption="../report/p1_table3.rst",
+        csv=report("results/p1_pretrain/tables/table3.csv", caption="../report/pretrain_table3.rst",
                    category=P1_CATEGORY, subcategory="Tables", labels={"table": "table3"}),
         nc="results/p1_pretrain/tables/table3.nc",
     log:
@@ -135,9 +135,9 @@ rule make_table3:
 
 rule make_table4:
     input:
-        [p for names in rtt_models(P1).values() for p in p1_comparison(names, "dsa")],
+        [p for names in rtt_models(P1).values() for p in pretrain_comparison(names, "dsa")],
     output:
-        csv=report("results/p1_pretrain/tables/table4.csv", caption="../report/p1_table4.rst",
+        csv=report("results/p1_pretrain/tables/table4.csv", caption="../report/pretrain_table4.rst",
                    category=P1_CATEGORY, subcategory="Tables", labels={"table": "table4"}),
         nc="results/p1_pretrain/tables/table4.nc",
     log:
@@ -156,10 +156,10 @@ rule make_table4:
 
 rule make_family_table:
     input:
-        dsa=p1_comparison(table3_models(P1), "dsa"),
-        cca=p1_comparison(table3_models(P1), "cca"),
+        dsa=pretrain_comparison(table3_models(P1), "dsa"),
+        cca=pretrain_comparison(table3_models(P1), "cca"),
     output:
-        csv=report("results/p1_pretrain/tables/families.csv", caption="../report/p1_families.rst",
+        csv=report("results/p1_pretrain/tables/families.csv", caption="../report/pretrain_families.rst",
                    category=P1_CATEGORY, subcategory="Tables", labels={"table": "families"}),
         nc="results/p1_pretrain/tables/families.nc",
     log:
@@ -176,10 +176,10 @@ rule make_family_table:
 
 rule make_dr_table:
     input:
-        dsa=p1_comparison(dr_models(), "dsa"),
-        cca=p1_comparison(dr_models(), "cca"),
+        dsa=pretrain_comparison(dr_models(), "dsa"),
+        cca=pretrain_comparison(dr_models(), "cca"),
     output:
-        csv=report("results/p1_pretrain/tables/dr_dsa.csv", caption="../report/p1_dr_dsa.rst",
+        csv=report("results/p1_pretrain/tables/dr_dsa.csv", caption="../report/pretrain_dr_dsa.rst",
                    category=P1_CATEGORY, subcategory="Tables", labels={"table": "dr_dsa"}),
         nc="results/p1_pretrain/tables/dr_dsa.nc",
     log:
@@ -196,11 +196,11 @@ rule make_dr_table:
 
 rule make_reverse_table:
     input:
-        dsa=p1_comparison(sum(reverse_transfer_models().values(), []), "dsa"),
-        cca=p1_comparison(sum(reverse_transfer_models().values(), []), "cca"),
+        dsa=pretrain_comparison(sum(reverse_transfer_models().values(), []), "dsa"),
+        cca=pretrain_comparison(sum(reverse_transfer_models().values(), []), "cca"),
     output:
         csv=report("results/p1_pretrain/tables/reverse_transfer.csv",
-                   caption="../report/p1_reverse_transfer.rst", category=P1_CATEGORY,
+                   caption="../report/pretrain_reverse_transfer.rst", category=P1_CATEGORY,
                    subcategory="Tables", labels={"table": "reverse_transfer"}),
         nc="results/p1_pretrain/tables/reverse_transfer.nc",
     log:
@@ -216,94 +216,94 @@ rule make_reverse_table:
         RUN_STEP
 
 
-rule plot_p1_fig3:
+rule plot_pretrain_fig3:
     input:
         behaviour=expand("results/p1_pretrain/behaviour/sr_{density}.nc",
                          density=P1["tasks"]["densities"]),
         activity="results/p1_pretrain/activity/sr_dense.nc",
     output:
-        **p1_figure("fig3"),
+        **pretrain_figure("fig3"),
     log:
-        "results/logs/plot_p1_fig3/fig3.log",
+        "results/logs/plot_pretrain_fig3/fig3.log",
     benchmark:
-        "results/benchmarks/plot_p1_fig3/fig3.tsv",
+        "results/benchmarks/plot_pretrain_fig3/fig3.tsv",
     params:
-        code=code_version("plot_p1_fig3"),
+        code=code_version("plot_pretrain_fig3"),
     conda:
         ENV
     script:
         RUN_STEP
 
 
-rule plot_p1_fig4:
+rule plot_pretrain_fig4:
     input:
         behaviour="results/p1_pretrain/behaviour/sr_dense.nc",
         activity="results/p1_pretrain/activity/sr_dense.nc",
-        comparisons=p1_comparison(table3_models(P1), "cca"),
+        comparisons=pretrain_comparison(table3_models(P1), "cca"),
         monkey_pairs="results/neural/analysis/cca_pairs.nc",
         table3="results/p1_pretrain/tables/table3.nc",
     output:
-        **p1_figure("fig4"),
+        **pretrain_figure("fig4"),
     log:
-        "results/logs/plot_p1_fig4/fig4.log",
+        "results/logs/plot_pretrain_fig4/fig4.log",
     benchmark:
-        "results/benchmarks/plot_p1_fig4/fig4.tsv",
+        "results/benchmarks/plot_pretrain_fig4/fig4.tsv",
     params:
         jpca=config["analysis"]["jpca"],
-        code=code_version("plot_p1_fig4"),
+        code=code_version("plot_pretrain_fig4"),
     conda:
         ENV
     script:
         RUN_STEP
 
 
-rule plot_p1_fig5:
+rule plot_pretrain_fig5:
     input:
-        p1_comparison(size_models(P1), "cca"),
+        pretrain_comparison(size_models(P1), "cca"),
     output:
-        **p1_figure("fig5"),
+        **pretrain_figure("fig5"),
     log:
-        "results/logs/plot_p1_fig5/fig5.log",
+        "results/logs/plot_pretrain_fig5/fig5.log",
     benchmark:
-        "results/benchmarks/plot_p1_fig5/fig5.tsv",
+        "results/benchmarks/plot_pretrain_fig5/fig5.tsv",
     params:
         sizes=sorted({*P1["sizes"], P1["model"]["n_units"]}),
-        code=code_version("plot_p1_fig5"),
+        code=code_version("plot_pretrain_fig5"),
     conda:
         ENV
     script:
         RUN_STEP
 
 
-rule plot_p1_fig6:
+rule plot_pretrain_fig6:
     input:
         "results/p1_pretrain/behaviour/rtt_sr_dense_s0.nc",
     output:
-        **p1_figure("fig6"),
+        **pretrain_figure("fig6"),
     log:
-        "results/logs/plot_p1_fig6/fig6.log",
+        "results/logs/plot_pretrain_fig6/fig6.log",
     benchmark:
-        "results/benchmarks/plot_p1_fig6/fig6.tsv",
+        "results/benchmarks/plot_pretrain_fig6/fig6.tsv",
     params:
-        code=code_version("plot_p1_fig6"),
+        code=code_version("plot_pretrain_fig6"),
     conda:
         ENV
     script:
         RUN_STEP
 
 
-rule plot_p1_fig7:
+rule plot_pretrain_fig7:
     input:
         behaviour="results/p1_pretrain/behaviour/dr_multi_sr.nc",
-        comparisons=p1_comparison(dr_models(), "cca"),
+        comparisons=pretrain_comparison(dr_models(), "cca"),
     output:
-        **p1_figure("fig7"),
+        **pretrain_figure("fig7"),
     log:
-        "results/logs/plot_p1_fig7/fig7.log",
+        "results/logs/plot_pretrain_fig7/fig7.log",
     benchmark:
-        "results/benchmarks/plot_p1_fig7/fig7.tsv",
+        "results/benchmarks/plot_pretrain_fig7/fig7.tsv",
     params:
-        code=code_version("plot_p1_fig7"),
+        code=code_version("plot_pretrain_fig7"),
     conda:
         ENV
     script:

@@ -13,7 +13,7 @@ import numpy as np
 import scipy.linalg
 import xarray as xr
 
-from motorloop.analysis._validation import (
+from motorloop.validation import (
     as_matrix,
     as_neural_data,
     check_at_least,

@@ -36,7 +36,7 @@ import itertools
 import numpy as np
 import xarray as xr
 
-from motorloop.analysis._validation import as_matrix, as_neural_data, check_choice, check_integer
+from motorloop.validation import as_matrix, as_neural_data, check_choice, check_integer
 
 try:  # installed with scikit-learn
     from threadpoolctl import threadpool_limits

@@ -25,7 +25,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from motorloop.analysis._validation import (
+from motorloop.validation import (
     as_neural_data,
     check_at_least,
     check_integer,

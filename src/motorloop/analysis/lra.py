@@ -6,7 +6,7 @@ import numpy as np
 import xarray as xr
 from sklearn.linear_model import Ridge
 
-from motorloop.analysis._validation import (
+from motorloop.validation import (
     as_neural_data,
     check_at_least,
     check_choice,

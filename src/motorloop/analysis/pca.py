@@ -8,7 +8,7 @@ import numpy as np
 import xarray as xr
 from sklearn.decomposition import PCA
 
-from motorloop.analysis._validation import (
+from motorloop.validation import (
     as_matrix,
     as_neural_data,
     check_integer,

@@ -6,7 +6,7 @@ import numpy as np
 import scipy.spatial
 import xarray as xr
 
-from motorloop.analysis._validation import (
+from motorloop.validation import (
     as_neural_data,
     check_at_least,
     check_choice,

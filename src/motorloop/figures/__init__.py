@@ -1,1 +1,2 @@
-"""motorloop.figures"""
+"""Figure primitives shared by every paper: the house style, saving, layout checks, and the
+recorded sessions' PCA figure."""

@@ -19,13 +19,14 @@ from types import ModuleType
 from threadpoolctl import threadpool_limits
 
 from motorloop.errors import InputError
-from motorloop.steps import (data, musim, musim_ablation, musim_dynamics, musim_openloop,
-                             musim_reaching, musim_variants, neural, p1, p3, report, robot)
+from motorloop.steps import (data, dtdm, dtdm_robot, musim, musim_ablation, musim_dynamics,
+                             musim_openloop, musim_reaching, musim_variants, neural, pretrain,
+                             report)
 
 log = logging.getLogger("motorloop")
-STAGES: tuple[ModuleType, ...] = (data, neural, p1, musim, musim_openloop, musim_variants,
-                                  musim_dynamics, musim_ablation, musim_reaching, p3, robot,
-                                  report)
+STAGES: tuple[ModuleType, ...] = (data, neural, pretrain, musim, musim_openloop, musim_variants,
+                                  musim_dynamics, musim_ablation, musim_reaching, dtdm,
+                                  dtdm_robot, report)
 
 
 def _steps() -> dict:

@@ -129,7 +129,7 @@ def train_musim(inputs, outputs, params):
     file is checked against the settings and taken as it is.
     """
     from motorloop.io.artifacts import sha256_of_params
-    from motorloop.tasks.cycling import speed_splits
+    from motorloop.musim.cycling import speed_splits
     from motorloop.train.sac import curves_dataset, save_model, train
 
     recordings = read_recordings(inputs.recordings)
@@ -184,7 +184,7 @@ def train_musim(inputs, outputs, params):
 def simulate_musim(inputs, outputs, params):
     """The trained controller (deterministic) on every recorded speed: RNN rates, hand paths,
     excitations, in the recordings' (condition, time, unit) schema."""
-    from motorloop.tasks.cycling import speed_splits
+    from motorloop.musim.cycling import speed_splits
     from motorloop.train.musim_rollout import kinematic_mse, simulate
     from motorloop.train.sac import policy_from_checkpoint
 
@@ -215,7 +215,7 @@ def evaluate_musim(inputs, outputs, params):
     bar)."""
     import pandas as pd
 
-    from motorloop.tasks.cycling import kinematics_table
+    from motorloop.musim.cycling import kinematics_table
     from motorloop.train.musim_rollout import simulate
 
     recordings = read_recordings(inputs.recordings)
@@ -254,7 +254,7 @@ def compare_musim(inputs, outputs, params):
     """The µSim RNN activity against the recorded cycling neurons (P2 Fig. 2): CCA with
     inverse-CCA reconstruction, ridge LRA next to the baselines (the open-loop RNN, recorded
     EMG and kinematics), and Procrustes disparity, per split and over all speeds."""
-    from motorloop.tasks.cycling import neural_fit_table
+    from motorloop.musim.cycling import neural_fit_table
 
     neural = ("condition", "time", "unit")
     activity = read_artifact(inputs.activity, dims={"rates": neural, "split": ("condition",)})

@@ -23,7 +23,7 @@ from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
 from motorloop.steps._musim import activity_dataset, condition_speeds, read_recordings, recorded_env
 
-__all__ = ["ablate_musim", "plot_p2_fig4"]  # the steps, one per rule
+__all__ = ["ablate_musim", "plot_musim_fig4"]  # the steps, one per rule
 
 log = logging.getLogger("motorloop")
 
@@ -97,7 +97,7 @@ def _jpca_fits(rates: xr.DataArray, settings: Mapping) -> dict:
     dimensions). Each run's rates are soft-normalised over that run as Fig. 2's jPCA does
     (``soft_norm_offset``), so the intact row is Fig. 2's pooled fit of the same controller."""
     from motorloop.compare import compare
-    from motorloop.tasks.cycling_dynamics import soft_normalised
+    from motorloop.musim.dynamics import soft_normalised
 
     fits = {}
     for name in rates["ablation"].values:
@@ -115,7 +115,7 @@ def _jpca_fits(rates: xr.DataArray, settings: Mapping) -> dict:
 
 def _kinematic_rows(activity: xr.Dataset) -> pd.DataFrame:
     """Kinematic MSE (cm²) per ablation and split (and over all speeds), and vs intact."""
-    from motorloop.tasks.cycling import SPLITS
+    from motorloop.musim.cycling import SPLITS
     from motorloop.train.musim_rollout import kinematic_mse
 
     mse = kinematic_mse(activity).transpose("ablation", "condition").to_pandas()
@@ -186,7 +186,7 @@ def ablate_musim(inputs, outputs, params):
     """The configured controller intact and with each ablation on every recorded speed: the
     activity of every run (``ablation`` x condition x time x unit) and the ablations table."""
     from motorloop.models.musim_controller import ablated_policy
-    from motorloop.tasks.cycling import speed_splits
+    from motorloop.musim.cycling import speed_splits
     from motorloop.train.musim_rollout import simulate
 
     settings = params["ablations"]
@@ -218,10 +218,10 @@ def ablate_musim(inputs, outputs, params):
     write_table(ds, outputs.csv, outputs.nc, provenance)
 
 
-def plot_p2_fig4(inputs, outputs, params):
+def plot_musim_fig4(inputs, outputs, params):
     """Fig. 4: hand paths, kinematic MSE, jPC-plane trajectories, jPC variance and
     state-derivative angles of the intact and ablated controller."""
-    from motorloop.figures.p2_ablation import fig4_data, plot_fig4
+    from motorloop.musim.figures.ablation import fig4_data, plot_fig4
     from motorloop.figures.style import save_figure
 
     activity = read_artifact(inputs.activity, dims={"rates": _NEURAL,
@@ -233,5 +233,5 @@ def plot_p2_fig4(inputs, outputs, params):
                          f"indices below {activity.sizes['condition']}")
     table = read_artifact(inputs.table, dims={"value": ("row",)}).to_dataframe()
     data = fig4_data(activity, table, _jpca_fits(activity["rates"], params["jpca"]), speeds)
-    write_artifact(data, outputs.data, attrs_for("plot_p2_fig4", params, inputs))
+    write_artifact(data, outputs.data, attrs_for("plot_musim_fig4", params, inputs))
     save_figure(plot_fig4(data), outputs.png)

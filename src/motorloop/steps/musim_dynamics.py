@@ -20,7 +20,7 @@ from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
 from motorloop.steps._musim import check_finite, on_activity_grid
 
-__all__ = ["ellipses_musim", "jpca_musim", "plot_p2_fig2"]  # the steps, one per rule
+__all__ = ["ellipses_musim", "jpca_musim", "plot_musim_fig2"]  # the steps, one per rule
 
 log = logging.getLogger("motorloop")
 
@@ -47,7 +47,7 @@ def _config_error(block: str, exc: ValueError, inputs) -> InputError:
 def jpca_musim(inputs, outputs, params):
     """jPCA (P2 §3.15) of a controller's RNN and of the recorded neurons, per window, per speed
     and pooled: the table, and the pooled fits' jPC-plane trajectories and angle densities."""
-    from motorloop.tasks.cycling_dynamics import cycling_jpca
+    from motorloop.musim.dynamics import cycling_jpca
 
     settings = params["jpca"]
     sources, activity = _sources(inputs, params["controller"])
@@ -77,7 +77,7 @@ def ellipses_musim(inputs, outputs, params):
     """Stacked elliptical trajectories (P2 Fig. 2m) of a controller's RNN and of the recorded
     neurons: rotation plane, speed axis and the cycle-averaged loops in them."""
     from motorloop.analysis.ellipses import stacked_ellipses
-    from motorloop.tasks.cycling_dynamics import soft_normalised
+    from motorloop.musim.dynamics import soft_normalised
 
     settings = params["ellipses"]
     sources, activity = _sources(inputs, params["controller"])
@@ -106,10 +106,10 @@ def _table(path, value: str):
     return read_artifact(path, dims={value: ("row",)}).to_dataframe()
 
 
-def plot_p2_fig2(inputs, outputs, params):
+def plot_musim_fig2(inputs, outputs, params):
     """Fig. 2: hand paths, kinematic MSE, CCA and LRA R², jPC planes, angle distributions and
     stacked ellipses of the µSim controller next to the recorded neurons."""
-    from motorloop.figures.p2 import fig2_data, plot_fig2
+    from motorloop.musim.figures.cycling import fig2_data, plot_fig2
     from motorloop.figures.style import save_figure
 
     hand = ("condition", "time", "hand_pos_channel")
@@ -127,5 +127,5 @@ def plot_p2_fig2(inputs, outputs, params):
     data = fig2_data(activity, recordings, kinematics,
                      _table(inputs.neural_fit, "score"), _table(inputs.jpca, "r2_skew"),
                      jpca_plot, ellipses)
-    write_artifact(data, outputs.data, attrs_for("plot_p2_fig2", params, inputs))
+    write_artifact(data, outputs.data, attrs_for("plot_musim_fig2", params, inputs))
     save_figure(plot_fig2(data), outputs.png)

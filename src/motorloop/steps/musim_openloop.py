@@ -55,7 +55,7 @@ def _activity(recordings: xr.Dataset, emg: np.ndarray, rates: np.ndarray, r2: np
 def train_openloop(inputs, outputs, params):
     """Fit the open-loop RNN (speed -> EMG) on the training speeds; its rates and EMG on every
     recorded speed, with the EMG fit (R²) per speed."""
-    from motorloop.tasks.cycling import SPLITS, speed_splits
+    from motorloop.musim.cycling import SPLITS, speed_splits
     from motorloop.train.openloop import (
         OpenLoopSettings,
         emg_r2,

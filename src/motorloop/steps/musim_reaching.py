@@ -39,7 +39,7 @@ from motorloop.steps._musim import (
 # the steps, one per rule
 __all__ = [
     "evaluate_musim_reaching",
-    "plot_p2_fig5",
+    "plot_musim_fig5",
     "simulate_musim_reaching",
     "train_musim_reaching",
 ]
@@ -106,7 +106,7 @@ def train_musim_reaching(inputs, outputs, params):
     :func:`motorloop.steps.musim.train_musim`.
     """
     from motorloop.io.artifacts import sha256_of_params
-    from motorloop.tasks.musim_reaching import snapshot_rounds
+    from motorloop.musim.reaching import snapshot_rounds
     from motorloop.train.sac import EpisodeReplay, save_checkpoint, train
 
     recordings = read_recordings(inputs.recordings)
@@ -239,9 +239,9 @@ def simulate_musim_reaching(inputs, outputs, params):
 
 
 def _read_controllers(inputs, recordings: xr.Dataset) -> tuple[list, xr.Dataset]:
-    """Every simulated controller as a :class:`~motorloop.tasks.musim_reaching.Controller`,
+    """Every simulated controller as a :class:`~motorloop.musim.reaching.Controller`,
     and the recordings on their conditions and time grid."""
-    from motorloop.tasks.musim_reaching import Controller
+    from motorloop.musim.reaching import Controller
 
     controllers, grid = [], None
     for kind in ("reaching", "cycling", "random"):
@@ -265,7 +265,7 @@ def evaluate_musim_reaching(inputs, outputs, params):
     """Kinematic MSE of every controller on the reaches (cross-task: reaching vs cycling vs
     random µSim), CCA and per-condition LRA against the recorded neurons next to the
     kinematics model, and Procrustes disparity against kinematic MSE across controllers."""
-    from motorloop.tasks.musim_reaching import mse_disparity_relation, reaching_table
+    from motorloop.musim.reaching import mse_disparity_relation, reaching_table
 
     recordings = read_artifact(inputs.recordings, dims={"rates": _NEURAL})
     controllers, recordings = _read_controllers(inputs, recordings)
@@ -302,10 +302,10 @@ def evaluate_musim_reaching(inputs, outputs, params):
 # figure
 
 
-def plot_p2_fig5(inputs, outputs, params):
+def plot_musim_fig5(inputs, outputs, params):
     """Fig. 5: the reaches, the neural fit of each model, disparity against kinematic MSE
     across controllers, and the cross-task kinematic MSE."""
-    from motorloop.figures.p2_reaching import fig5_data, plot_fig5
+    from motorloop.musim.figures.reaching import fig5_data, plot_fig5
     from motorloop.figures.style import save_figure
 
     table = read_artifact(inputs.table, dims={"kinematic_mse": ("row",)})
@@ -314,5 +314,5 @@ def plot_p2_fig5(inputs, outputs, params):
     recordings = read_artifact(inputs.recordings, dims={"hand_pos": ("condition", "time",
                                                                      "hand_pos_channel")})
     data = fig5_data(table, activity, recordings)
-    write_artifact(data, outputs.data, attrs_for("plot_p2_fig5", params, inputs))
+    write_artifact(data, outputs.data, attrs_for("plot_musim_fig5", params, inputs))
     save_figure(plot_fig5(data), outputs.png)

@@ -25,7 +25,7 @@ from motorloop.steps._common import attrs_for
 from motorloop.steps._musim import check_finite, on_activity_grid, predictors, read_unit_rates
 from motorloop.steps.musim import nusim_targets
 
-__all__ = ["analyse_delay", "compare_nusim", "plot_p2_fig3"]  # the steps, one per rule
+__all__ = ["analyse_delay", "compare_nusim", "plot_musim_fig3"]  # the steps, one per rule
 
 log = logging.getLogger("motorloop")
 
@@ -95,7 +95,7 @@ def compare_nusim(inputs, outputs, params):
     """ηµSim's units against the recorded neurons, next to µSim's and the EMG's LRA
     reconstructions (P2 Fig. 3)."""
     from motorloop.analysis.lra import ridge_lra
-    from motorloop.tasks.cycling import speed_splits
+    from motorloop.musim.cycling import speed_splits
 
     nusim = read_artifact(inputs.nusim, dims={"rates": _NEURAL, "split": ("condition",)})
     musim = read_artifact(inputs.musim, dims={"rates": _NEURAL})
@@ -231,9 +231,9 @@ def _nusim_prediction(nusim: xr.Dataset, recordings: xr.Dataset, train_speeds, n
     return low + (high - low) * nusim["rates"].values[..., :n], recordings["rates"].values[..., :n]
 
 
-def plot_p2_fig3(inputs, outputs, params):
+def plot_musim_fig3(inputs, outputs, params):
     """Fig. 3: ηµSim's kinematics and units against the recorded neurons."""
-    from motorloop.figures.p2_nusim import fig3_data, plot_fig3
+    from motorloop.musim.figures.nusim import fig3_data, plot_fig3
     from motorloop.figures.style import save_figure
 
     nusim = read_artifact(inputs.nusim, dims={"rates": _NEURAL, "hand_pos": (
@@ -247,5 +247,5 @@ def plot_p2_fig3(inputs, outputs, params):
     fit = pd.read_csv(inputs.fit, keep_default_na=False, dtype={"unit": str})
     fit["score"] = pd.to_numeric(fit["score"])
     data = fig3_data(nusim, recordings["hand_pos"], fit, predicted, recorded)
-    write_artifact(data, outputs.data, attrs_for("plot_p2_fig3", params, inputs))
+    write_artifact(data, outputs.data, attrs_for("plot_musim_fig3", params, inputs))
     save_figure(plot_fig3(data), outputs.png)

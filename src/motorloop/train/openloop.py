@@ -28,7 +28,7 @@ from sklearn.metrics import r2_score
 
 from motorloop.errors import InputError, dataclass_kwargs
 from motorloop.models.openloop_rnn import OpenLoopRNN
-from motorloop.tasks.cycling import SPLITS
+from motorloop.musim.cycling import SPLITS
 
 __all__ = ["CHECKPOINT_FORMAT", "OpenLoopSettings", "emg_r2", "fit_openloop", "load_openloop",
            "run_openloop", "save_openloop", "speed_inputs"]
@@ -162,7 +162,7 @@ def fit_openloop(speeds_hz, emg: np.ndarray, splits, dt_s: float,
     emg : array (condition, time, channel)
         Recorded EMG of every condition, finite.
     splits : sequence of str
-        Split of each condition (:func:`motorloop.tasks.cycling.speed_splits`); the network is
+        Split of each condition (:func:`motorloop.musim.cycling.speed_splits`); the network is
         fitted on the ``train`` ones, the others are only scored.
     dt_s : float
         The recordings' bin (s).

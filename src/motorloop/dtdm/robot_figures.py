@@ -9,7 +9,7 @@ from matplotlib.patches import Patch
 
 from motorloop.figures.style import legend_outside, new_figure, styled
 
-__all__ = ["fig8_data", "plot_fig8", "robot_table"]
+__all__ = ["fig8_data", "plot_dtdm_fig8", "robot_table"]
 
 # Paper colours: red = centred model and weight, green = not updated, blue = updated.
 CONTROLLERS = {
@@ -71,7 +71,7 @@ def fig8_data(ds: xr.Dataset) -> xr.Dataset:
 
 
 @styled
-def plot_fig8(data: xr.Dataset):
+def plot_dtdm_fig8(data: xr.Dataset):
     """Figure 8: model error vs trial with the switch (top), |roll| over a trial (bottom)."""
     fig, axes = new_figure(2, 1, panel_size=(6.0, 2.4))
     top, bottom = axes[0, 0], axes[1, 0]

@@ -70,7 +70,7 @@ def cycling_jpca(sources: Mapping[str, xr.DataArray], speeds_hz: Sequence[float]
         Activity (condition, time, unit) by name (e.g. ``"musim"``, ``"recorded"``), the same
         conditions and time grid; the time coordinate in s.
     speeds_hz, splits : sequence
-        Speed and split of each condition (``motorloop.tasks.cycling.speed_splits``).
+        Speed and split of each condition (``motorloop.musim.cycling.speed_splits``).
     onset : float
         Movement onset on the time axis (s).
     windows : sequence of float

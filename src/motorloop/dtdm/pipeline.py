@@ -1,6 +1,6 @@
 """The P3 pipeline (Mitchell et al. 2021): from lift traces and FIR betas to the DTDM relation.
 
-Pure functions on xarray objects; the workflow steps (:mod:`motorloop.steps.p3`) read and write
+Pure functions on xarray objects; the workflow steps (:mod:`motorloop.steps.dtdm`) read and write
 the artifacts around them. Choices the paper leaves open are made here, each stated where it is
 made:
 

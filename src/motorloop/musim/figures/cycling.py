@@ -17,7 +17,7 @@ import xarray as xr
 from motorloop.figures.style import (REFERENCE_COLOUR, colour_key, grouped_bars,
                                      index_colours, key_line, legend_outside, new_figure,
                                      score_limits, styled)
-from motorloop.tasks.cycling import SPLITS
+from motorloop.musim.cycling import SPLITS
 
 KINEMATIC_SCORES = ("trained", "hold_still", "untrained")
 _NEURAL_FIT = {"cca_r2": "cca", "lra_r2": "lra"}

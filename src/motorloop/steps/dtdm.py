@@ -1,6 +1,6 @@
 """Steps of the P3 stage (Mitchell et al. 2021): lift states, DTDM errors, beta deviations, figures.
 
-The science lives in :mod:`motorloop.analysis.dtdm` and :mod:`motorloop.figures.p3`; each step
+The science lives in :mod:`motorloop.dtdm.pipeline` and :mod:`motorloop.dtdm.figures`; each step
 reads its artifacts, calls them, logs what was excluded and why, and writes its outputs.
 """
 
@@ -22,10 +22,10 @@ __all__ = [
     "compute_lift_states",
     "fit_error_distributions",
     "ingest_beta_images",
-    "plot_p3_figure",
+    "plot_dtdm_figure",
     "relate_errors_to_betas",
     "synthesize_beta_images",
-    "tabulate_p3_stats",
+    "tabulate_dtdm_stats",
     "transform_betas",
 ]
 
@@ -33,7 +33,7 @@ log = logging.getLogger("motorloop")
 
 
 def _design(params):
-    from motorloop.analysis.dtdm import ConditionDesign
+    from motorloop.dtdm.pipeline import ConditionDesign
 
     try:
         return ConditionDesign.from_config(params["conditions"], params["block_trials"])
@@ -56,7 +56,7 @@ def _checked(source, call, *args, **kwargs):
 
 def compute_lift_states(inputs, outputs, params):
     """Lift kinematics -> state per trial, and the per-subject counts of excluded trials."""
-    from motorloop.analysis.dtdm import included_subjects, trial_states
+    from motorloop.dtdm.pipeline import included_subjects, trial_states
     from motorloop.preprocess.kinematics import LiftCriteria
 
     lift = read_artifact(inputs[0], dims={"height_mm": ("trial", "sample"),
@@ -89,7 +89,7 @@ def compute_lift_states(inputs, outputs, params):
 
 def compare_state_distributions(inputs, outputs, params):
     """State histograms per condition and Anderson-Darling tests of pre/post vs rot."""
-    from motorloop.analysis.dtdm import state_histograms, state_samples
+    from motorloop.dtdm.pipeline import state_histograms, state_samples
     from motorloop.stats.rank_tests import anderson_darling, anderson_darling_resampled
 
     states = read_artifact(inputs[0], dims={"state_deg": ("trial",)})
@@ -126,7 +126,7 @@ def compare_state_distributions(inputs, outputs, params):
 
 def fit_error_distributions(inputs, outputs, params):
     """Distance distributions, Weibull fits (pooled and per subject), DTDM/TDM/CVaR errors."""
-    from motorloop.analysis.dtdm import (
+    from motorloop.dtdm.pipeline import (
         distance_histograms,
         subject_error_distributions,
         subsample,
@@ -208,7 +208,7 @@ def ingest_beta_images(inputs, outputs, params):
 
 def transform_betas(inputs, outputs, params):
     """Betas -> treelet features (global and sensorimotor ROI sets) and PCA variance curves."""
-    from motorloop.analysis.dtdm import (
+    from motorloop.dtdm.pipeline import (
         BETA_DIMS,
         check_betas,
         pca_variance_curves,
@@ -238,7 +238,7 @@ def transform_betas(inputs, outputs, params):
 
 def compare_beta_distributions(inputs, outputs, params):
     """Beta distances per FIR bin -> Weibulls, lift bins, t-tests, mean beta deviation."""
-    from motorloop.analysis.dtdm import beta_distance_weibulls, beta_ttests, lift_bin_selection
+    from motorloop.dtdm.pipeline import beta_distance_weibulls, beta_ttests, lift_bin_selection
 
     b = params["betas"]
     features = read_artifact(inputs[0], dims={
@@ -276,7 +276,7 @@ def compare_beta_distributions(inputs, outputs, params):
 
 def relate_errors_to_betas(inputs, outputs, params):
     """TDM, CVaR and DTDM errors against the mean beta deviation (RANSAC lines and R²)."""
-    from motorloop.analysis.dtdm import error_relations, roi_set_relation
+    from motorloop.dtdm.pipeline import error_relations, roi_set_relation
 
     errors = read_artifact(inputs[0], dims={"dtdm_error": ("subject",)})
     betas = read_artifact(inputs[1], dims={"mean_beta_deviation": ("roi_set", "subject")})
@@ -303,9 +303,9 @@ def relate_errors_to_betas(inputs, outputs, params):
     write_artifact(out, outputs[0], attrs_for("relate_errors_to_betas", params, inputs))
 
 
-def tabulate_p3_stats(inputs, outputs, params):
+def tabulate_dtdm_stats(inputs, outputs, params):
     """The statistics table (A², p, Weibull shape/scale, t, R²) and the per-subject table."""
-    from motorloop.analysis.dtdm import summary_table
+    from motorloop.dtdm.pipeline import summary_table
 
     states, errors, betas, relations, features = (read_artifact(p) for p in inputs)
     rows = []
@@ -344,7 +344,7 @@ def tabulate_p3_stats(inputs, outputs, params):
              for k in ("slope", "intercept", "r2_all")]
     needed = features["n_pcs_for_fraction"].values
     rows += [("pca_global", "n_pcs_min", needed.min()), ("pca_global", "n_pcs_max", needed.max())]
-    attrs = attrs_for("tabulate_p3_stats", params, inputs)
+    attrs = attrs_for("tabulate_dtdm_stats", params, inputs)
     table = summary_table([(a, b, float(c)) for a, b, c in rows])
     table.attrs.update(lift_bins=betas.attrs["lift_bins"], alpha=errors.attrs["alpha"],
                        kl_direction=errors.attrs["kl_direction"],
@@ -373,9 +373,9 @@ def tabulate_p3_stats(inputs, outputs, params):
 # --------------------------------------------------------------------------- figures
 
 
-def plot_p3_figure(inputs, outputs, params):
-    """One P3 figure: its plot data (NetCDF) and PNG (motorloop.figures.p3)."""
-    from motorloop.figures.p3 import FIGURES
+def plot_dtdm_figure(inputs, outputs, params):
+    """One P3 figure: its plot data (NetCDF) and PNG (motorloop.dtdm.figures)."""
+    from motorloop.dtdm.figures import FIGURES
     from motorloop.figures.style import save_figure
 
     make_data, draw = FIGURES[params["figure"]]
@@ -384,5 +384,5 @@ def plot_p3_figure(inputs, outputs, params):
         data = make_data(*artifacts, **params["options"])
     except ValueError as exc:
         raise InputError("config", f"dtdm.figures.{params['figure']}", str(exc)) from exc
-    write_artifact(data, outputs.data, attrs_for("plot_p3_figure", params, inputs))
+    write_artifact(data, outputs.data, attrs_for("plot_dtdm_figure", params, inputs))
     save_figure(draw(data), outputs.png)

@@ -1,4 +1,5 @@
-"""Input coercion and boundary checks shared by the population analyses.
+"""Input coercion and boundary checks shared by every layer (the lowest one: it imports no other
+motorloop module).
 
 Every public analysis accepts neural data as an ``xarray.DataArray`` with the dims
 ``("condition", "time", "unit")`` (any order; it is transposed by name) or as a plain numpy

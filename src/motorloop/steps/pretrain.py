@@ -1,7 +1,7 @@
 """Steps of the P1 stage: train every model, evaluate it, compare it with the monkeys, tabulate.
 
-Which models exist, and what each starts from, is :mod:`motorloop.train.p1_variants`; the rules
-pass one model's :class:`~motorloop.train.p1_variants.ModelSpec` as ``params["spec"]``. The
+Which models exist, and what each starts from, is :mod:`motorloop.pretrain.registry`; the rules
+pass one model's :class:`~motorloop.pretrain.registry.ModelSpec` as ``params["spec"]``. The
 steps that run a model (train, evaluate, simulate) run it on ``params["device"]`` (config
 ``device``, checked by :func:`motorloop.device.resolve_device` before anything is written).
 """
@@ -21,7 +21,7 @@ import xarray as xr
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import across_subject_means, attrs_for, seed_for
-from motorloop.train.p1_variants import ModelSpec
+from motorloop.pretrain.registry import ModelSpec
 
 # the steps, one per rule
 __all__ = [
@@ -32,11 +32,11 @@ __all__ = [
     "make_reverse_table",
     "make_table3",
     "make_table4",
-    "plot_p1_fig3",
-    "plot_p1_fig4",
-    "plot_p1_fig5",
-    "plot_p1_fig6",
-    "plot_p1_fig7",
+    "plot_pretrain_fig3",
+    "plot_pretrain_fig4",
+    "plot_pretrain_fig5",
+    "plot_pretrain_fig6",
+    "plot_pretrain_fig7",
     "simulate_activity",
     "train_model",
 ]
@@ -311,7 +311,7 @@ def evaluate_behaviour(inputs, outputs, params):
     distance during the hold the model was trained for."""
     from motorloop.device import resolve_device
     from motorloop.train.evaluate import behaviour
-    from motorloop.train.p1_variants import behaviour_test_sets
+    from motorloop.pretrain.registry import behaviour_test_sets
 
     device = resolve_device(params["device"])
     spec, model = _spec(params), params["model"]
@@ -586,18 +586,18 @@ def _activity(path):
     return read_artifact(path, dims={"rates": ("condition", "time", "unit")})
 
 
-def plot_p1_fig3(inputs, outputs, params):
+def plot_pretrain_fig3(inputs, outputs, params):
     """Fig. 3: SR reaches, tracking and endpoint error per density and test set, PCA."""
-    from motorloop.figures.p1 import fig3_data, plot_fig3
+    from motorloop.pretrain.figures import fig3_data, plot_fig3
 
     behaviours = {ds.attrs["model"]: ds for ds in map(_behaviour, inputs.behaviour)}
     _draw(plot_fig3, fig3_data(behaviours, _activity(inputs.activity)), outputs, params, inputs)
 
 
-def plot_p1_fig4(inputs, outputs, params):
+def plot_pretrain_fig4(inputs, outputs, params):
     """Fig. 4: CO zero-shot of SR Dense, its jPCA, CCA curves and AUCs of the Table 3 rows."""
     from motorloop.compare import compare
-    from motorloop.figures.p1 import fig4_data, plot_fig4
+    from motorloop.pretrain.figures import fig4_data, plot_fig4
 
     activity = _activity(inputs.activity)
     jpca, _ = compare("jpca", activity["rates"], **params["jpca"])
@@ -611,23 +611,23 @@ def plot_p1_fig4(inputs, outputs, params):
     _draw(plot_fig4, data, outputs, params, inputs)
 
 
-def plot_p1_fig5(inputs, outputs, params):
+def plot_pretrain_fig5(inputs, outputs, params):
     """Fig. 5: CC-AUC against model size."""
-    from motorloop.figures.p1 import fig5_data, plot_fig5
+    from motorloop.pretrain.figures import fig5_data, plot_fig5
 
     _draw(plot_fig5, fig5_data(_comparisons(inputs), params["sizes"]), outputs, params, inputs)
 
 
-def plot_p1_fig6(inputs, outputs, params):
+def plot_pretrain_fig6(inputs, outputs, params):
     """Fig. 6: RTT trajectories and velocity profiles."""
-    from motorloop.figures.p1 import fig6_data, plot_fig6
+    from motorloop.pretrain.figures import fig6_data, plot_fig6
 
     _draw(plot_fig6, fig6_data(_behaviour(inputs[0])), outputs, params, inputs)
 
 
-def plot_p1_fig7(inputs, outputs, params):
+def plot_pretrain_fig7(inputs, outputs, params):
     """Fig. 7: DR trajectories, velocity profiles, CCA curves and AUCs."""
-    from motorloop.figures.p1 import fig7_data, plot_fig7
+    from motorloop.pretrain.figures import fig7_data, plot_fig7
 
     data = fig7_data(_behaviour(inputs.behaviour), _comparisons(inputs.comparisons))
     _draw(plot_fig7, data, outputs, params, inputs)

@@ -11,7 +11,7 @@ from motorloop.io.artifacts import read_artifact, write_artifact, write_table
 from motorloop.steps._common import attrs_for
 
 # the steps, one per rule
-__all__ = ["plot_fig8", "run_robot_adaptation", "tabulate_robot", "train_prior_policies"]
+__all__ = ["plot_dtdm_fig8", "run_robot_adaptation", "tabulate_dtdm_robot", "train_prior_policies"]
 
 log = logging.getLogger("motorloop")
 
@@ -98,21 +98,21 @@ def run_robot_adaptation(inputs, outputs, params):
     write_artifact(result, outputs[0], attrs_for("run_robot_adaptation", params, inputs))
 
 
-def plot_fig8(inputs, outputs, params):
+def plot_dtdm_fig8(inputs, outputs, params):
     """Figure 8: model error across the switch and |roll| over a trial per controller."""
-    from motorloop.figures.robot import fig8_data
-    from motorloop.figures.robot import plot_fig8 as draw
+    from motorloop.dtdm.robot_figures import fig8_data
+    from motorloop.dtdm.robot_figures import plot_dtdm_fig8 as draw
     from motorloop.figures.style import save_figure
 
     data = fig8_data(read_artifact(inputs[0]))
-    write_artifact(data, outputs.data, attrs_for("plot_fig8", params, inputs))
+    write_artifact(data, outputs.data, attrs_for("plot_dtdm_fig8", params, inputs))
     save_figure(draw(data), outputs.png)
 
 
-def tabulate_robot(inputs, outputs, params):
+def tabulate_dtdm_robot(inputs, outputs, params):
     """Per controller: error before/after the switch, trials to adapt, mean |roll|."""
-    from motorloop.figures.robot import robot_table
+    from motorloop.dtdm.robot_figures import robot_table
 
     table = robot_table(read_artifact(inputs.adaptation), read_artifact(inputs.priors))
     ds = xr.Dataset.from_dataframe(table.reset_index(drop=True).rename_axis("row"))
-    write_table(ds, outputs.csv, outputs.nc, attrs_for("tabulate_robot", params, inputs))
+    write_table(ds, outputs.csv, outputs.nc, attrs_for("tabulate_dtdm_robot", params, inputs))

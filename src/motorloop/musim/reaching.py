@@ -130,7 +130,7 @@ def reaching_table(controllers: Sequence[Controller], recorded: xr.DataArray,
     window_s : (float, float or None)
         Start and end (s, the recordings' time) of the analysed period.
     n_pcs, n_reconstructed, ridge_alpha, equalise
-        As in :func:`motorloop.tasks.cycling.neural_fit_table` (paper: 10, 3, 5e-2, auto).
+        As in :func:`motorloop.musim.cycling.neural_fit_table` (paper: 10, 3, 5e-2, auto).
 
     Returns
     -------

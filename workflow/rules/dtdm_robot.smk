@@ -48,39 +48,39 @@ rule run_robot_adaptation:
         RUN_STEP
 
 
-rule plot_fig8:
+rule plot_dtdm_fig8:
     input:
         "results/p3_dtdm/robot/adaptation.nc",
     output:
-        png=report("results/p3_dtdm/figures/fig8.png", caption="../report/p3_fig8.rst",
+        png=report("results/p3_dtdm/figures/fig8.png", caption="../report/dtdm_fig8.rst",
                    category=P3_CATEGORY, subcategory="Figures", labels={"figure": "fig8"}),
         data="results/p3_dtdm/figures/fig8.nc",
     log:
-        "results/logs/plot_fig8/fig8.log",
+        "results/logs/plot_dtdm_fig8/fig8.log",
     benchmark:
-        "results/benchmarks/plot_fig8/fig8.tsv",
+        "results/benchmarks/plot_dtdm_fig8/fig8.tsv",
     params:
-        code=code_version("plot_fig8"),
+        code=code_version("plot_dtdm_fig8"),
     conda:
         ENV
     script:
         RUN_STEP
 
 
-rule tabulate_robot:
+rule tabulate_dtdm_robot:
     input:
         adaptation="results/p3_dtdm/robot/adaptation.nc",
         priors="results/p3_dtdm/robot/priors.nc",
     output:
-        csv=report("results/p3_dtdm/tables/robot.csv", caption="../report/p3_robot.rst",
+        csv=report("results/p3_dtdm/tables/robot.csv", caption="../report/dtdm_robot.rst",
                    category=P3_CATEGORY, subcategory="Tables", labels={"table": "robot"}),
         nc="results/p3_dtdm/tables/robot.nc",
     log:
-        "results/logs/tabulate_robot/robot.log",
+        "results/logs/tabulate_dtdm_robot/robot.log",
     benchmark:
-        "results/benchmarks/tabulate_robot/robot.tsv",
+        "results/benchmarks/tabulate_dtdm_robot/robot.tsv",
     params:
-        code=code_version("tabulate_robot"),
+        code=code_version("tabulate_dtdm_robot"),
     conda:
         ENV
     script:
