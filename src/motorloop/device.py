@@ -53,11 +53,18 @@ def randn(shape, generator: torch.Generator | None, device=None,
 
 
 def to_cpu(value):
-    """``value`` with every tensor in it (nested dicts, lists, tuples) copied to the CPU."""
+    """``value`` with every tensor in it (nested dicts, lists, tuples) copied to the CPU.
+
+    A dict keeps its type and attributes: a module's ``state_dict()`` is an ``OrderedDict``
+    whose ``_metadata`` (the modules' versions) ``load_state_dict`` reads.
+    """
     if isinstance(value, torch.Tensor):
         return value.detach().cpu()
     if isinstance(value, dict):
-        return {k: to_cpu(v) for k, v in value.items()}
+        copied = type(value)((k, to_cpu(v)) for k, v in value.items())
+        if hasattr(value, "__dict__"):
+            vars(copied).update(vars(value))
+        return copied
     if isinstance(value, (list, tuple)):
         return type(value)(to_cpu(v) for v in value)
     return value

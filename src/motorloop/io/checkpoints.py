@@ -18,7 +18,12 @@ import torch
 
 from motorloop.device import to_cpu
 
-__all__ = ["load_checkpoint", "save_checkpoint"]
+__all__ = ["STATE_DICT", "load_checkpoint", "save_checkpoint"]
+
+# The format of a bare model state_dict, as ``torch.save(module.state_dict())`` writes it: a
+# dict of tensors without a "format" entry. A reader that accepts it gets it as
+# ``{"format": STATE_DICT, "model": <the state_dict>}``.
+STATE_DICT = "state_dict"
 
 
 def save_checkpoint(path: str | os.PathLike, state: dict, format: str) -> None:
@@ -32,15 +37,19 @@ def save_checkpoint(path: str | os.PathLike, state: dict, format: str) -> None:
         What the file holds: tensors, numbers, strings and (nested) lists, tuples and dicts of
         them, as ``torch.load(weights_only=True)`` reads back. Must not have a ``"format"`` key.
     format : str
-        The file's format name, checked by :func:`load_checkpoint`.
+        The file's format name, checked by :func:`load_checkpoint`; the file's first entry.
     """
     if "format" in state:
         raise ValueError("save_checkpoint: state has its own 'format' entry; pass format=")
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
-    torch.save({"format": format, **to_cpu(state)}, tmp)
-    os.replace(tmp, path)
+    try:
+        torch.save({"format": format, **to_cpu(state)}, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)  # a half-written file must not be mistaken for a checkpoint
+        raise
 
 
 def load_checkpoint(path: str | os.PathLike, formats: str | Sequence[str],
@@ -52,14 +61,15 @@ def load_checkpoint(path: str | os.PathLike, formats: str | Sequence[str],
     path : path-like
         The file.
     formats : str or sequence of str
-        The accepted values of its ``"format"`` entry.
+        The accepted values of its ``"format"`` entry; :data:`STATE_DICT` among them accepts a
+        bare model state_dict too.
     what : str
         What the file should be, for the error message (e.g. ``"µSim SAC model"``).
 
     Returns
     -------
     dict
-        The saved state, ``"format"`` included.
+        The saved state, ``"format"`` included (a bare state_dict under ``"model"``).
 
     Raises
     ------
@@ -73,8 +83,15 @@ def load_checkpoint(path: str | os.PathLike, formats: str | Sequence[str],
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # torch raises several types for missing or unreadable files
         raise ValueError(f"{path}: not a readable checkpoint ({exc})") from exc
+    if STATE_DICT in formats and _is_state_dict(state):
+        return {"format": STATE_DICT, "model": state}
     if not isinstance(state, dict) or state.get("format") not in formats:
         found = state.get("format") if isinstance(state, dict) else type(state).__name__
         raise ValueError(f"{path}: not a {what} (format {' or '.join(formats)}; "
                          f"the file has {found!r})")
     return state
+
+
+def _is_state_dict(state: object) -> bool:
+    return (isinstance(state, dict) and bool(state) and "format" not in state
+            and all(isinstance(v, torch.Tensor) for v in state.values()))

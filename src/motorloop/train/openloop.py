@@ -17,9 +17,7 @@ from __future__ import annotations
 
 import logging
 import math
-import os
 from dataclasses import asdict, dataclass
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -27,6 +25,7 @@ import xarray as xr
 from sklearn.metrics import r2_score
 
 from motorloop.errors import InputError, dataclass_kwargs
+from motorloop.io import checkpoints
 from motorloop.models.openloop_rnn import OpenLoopRNN
 from motorloop.musim.cycling import SPLITS
 
@@ -227,15 +226,12 @@ def _curves(rows, terms, splits) -> xr.Dataset:
 def save_openloop(path, model: OpenLoopRNN, settings: OpenLoopSettings, curves: xr.Dataset,
                   meta: dict) -> None:
     """Write the network, its settings, curves and ``meta`` atomically (temporary + rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    state = {"format": CHECKPOINT_FORMAT, "settings": asdict(settings),
-             "dims": {"n_inputs": model.n_inputs, "n_hidden": model.n_hidden,
-                      "n_outputs": model.n_outputs, "alpha": model.alpha, "gain": model.gain},
-             "model": model.state_dict(), "curves": curves.to_dict(), "meta": dict(meta)}
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
+    checkpoints.save_checkpoint(path, {
+        "settings": asdict(settings),
+        "dims": {"n_inputs": model.n_inputs, "n_hidden": model.n_hidden,
+                 "n_outputs": model.n_outputs, "alpha": model.alpha, "gain": model.gain},
+        "model": model.state_dict(), "curves": curves.to_dict(), "meta": dict(meta)},
+        CHECKPOINT_FORMAT)
 
 
 def load_openloop(path) -> tuple[OpenLoopRNN, dict]:
@@ -246,13 +242,8 @@ def load_openloop(path) -> tuple[OpenLoopRNN, dict]:
     ValueError
         If the file is unreadable or not an open-loop RNN file.
     """
-    try:
-        # curves.to_dict() holds only builtins: the safe loader reads it
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises several types for unreadable files
-        raise ValueError(f"{path}: not a readable model file ({exc})") from exc
-    if not isinstance(state, dict) or state.get("format") != CHECKPOINT_FORMAT:
-        raise ValueError(f"{path}: not an open-loop RNN file (format {CHECKPOINT_FORMAT})")
+    # curves.to_dict() holds only builtins: the safe loader reads it
+    state = checkpoints.load_checkpoint(path, CHECKPOINT_FORMAT, "open-loop RNN file")
     dims = state["dims"]
     model = OpenLoopRNN(dims["n_inputs"], dims["n_hidden"], dims["n_outputs"], dims["alpha"],
                         dims["gain"])

@@ -76,6 +76,7 @@ import torch
 import xarray as xr
 
 from motorloop.errors import InputError, dataclass_kwargs
+from motorloop.io import checkpoints
 from motorloop.models.musim_controller import CRITIC_KINDS, MuSimPolicy, PolicyOutput, TwinCritic
 from motorloop.train.musim_rollout import Episode, kinematic_mse, run_episodes, simulate
 
@@ -686,10 +687,10 @@ def save_checkpoint(path, agent: SACAgent, buffer: EpisodeReplay, rounds: int, c
     ``best`` is the run's best evaluated policy so far (``keep: best``): ``round``,
     ``eval_mse`` and ``policy`` (a state dict).
     """
-    _save(path, {"format": CHECKPOINT_FORMAT, "settings": asdict(agent.settings),
-                 "dims": _dims(agent), "agent": agent.state_dict(), "buffer": buffer.state_dict(),
-                 "round": int(rounds), "curves": _plain_curves(curves),
-                 "meta": dict(meta or {}), "best": best})
+    checkpoints.save_checkpoint(path, {
+        "settings": asdict(agent.settings), "dims": _dims(agent), "agent": agent.state_dict(),
+        "buffer": buffer.state_dict(), "round": int(rounds), "curves": _plain_curves(curves),
+        "meta": dict(meta or {}), "best": best}, CHECKPOINT_FORMAT)
 
 
 def save_model(path, agent: SACAgent, rounds: int, curves: dict, meta: dict | None = None) -> None:
@@ -698,22 +699,14 @@ def save_model(path, agent: SACAgent, rounds: int, curves: dict, meta: dict | No
     Without critics, optimisers or replay (a run continues only from :func:`save_checkpoint`'s
     files), so a model file is small enough to commit.
     """
-    _save(path, {"format": MODEL_FORMAT, "settings": asdict(agent.settings),
-                 "dims": _dims(agent), "agent": {"policy": agent.policy.state_dict()},
-                 "round": int(rounds), "curves": _plain_curves(curves),
-                 "meta": dict(meta or {})})
+    checkpoints.save_checkpoint(path, {
+        "settings": asdict(agent.settings), "dims": _dims(agent),
+        "agent": {"policy": agent.policy.state_dict()}, "round": int(rounds),
+        "curves": _plain_curves(curves), "meta": dict(meta or {})}, MODEL_FORMAT)
 
 
 def _plain_curves(curves: dict) -> dict:
     return {k: [float(x) for x in v] for k, v in curves.items()}
-
-
-def _save(path, state: dict) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
 
 
 def load_checkpoint(path, formats: Sequence[str] = (CHECKPOINT_FORMAT,)) -> dict:
@@ -724,14 +717,7 @@ def load_checkpoint(path, formats: Sequence[str] = (CHECKPOINT_FORMAT,)) -> dict
     ValueError
         If the file is unreadable or not of those formats.
     """
-    path = Path(path)
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises several types for unreadable files
-        raise ValueError(f"{path}: not a readable checkpoint ({exc})") from exc
-    if not isinstance(state, dict) or state.get("format") not in formats:
-        raise ValueError(f"{path}: not a µSim SAC file (format {' or '.join(formats)})")
-    return state
+    return checkpoints.load_checkpoint(path, formats, "µSim SAC file")
 
 
 def policy_from_checkpoint(path) -> MuSimPolicy:

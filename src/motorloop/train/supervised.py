@@ -33,7 +33,7 @@ import numpy as np
 import torch
 import xarray as xr
 
-from motorloop.device import to_cpu
+from motorloop.io import checkpoints
 from motorloop.models.controller import Controller, Rollout
 from motorloop.tasks.reaching import ReachBatch
 
@@ -191,46 +191,40 @@ def save_checkpoint(path, controller: Controller, optimizer, batch: int, curves:
     (e.g. the model and task settings, so a later run can check it continues the same model).
 
     Every tensor is saved on the CPU, so a checkpoint written on a GPU loads anywhere."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    state = {"format": CHECKPOINT_FORMAT, "model": to_cpu(controller.model_state_dict()),
-             "optimizer": to_cpu(optimizer.state_dict()), "batch": int(batch),
-             "seed": int(options.seed),
-             "curves": {k: [float(x) for x in v] for k, v in curves.items()},
-             "meta": dict(meta or {})}
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(state, tmp)
-    os.replace(tmp, path)
+    checkpoints.save_checkpoint(path, {
+        "model": controller.model_state_dict(), "optimizer": optimizer.state_dict(),
+        "batch": int(batch), "seed": int(options.seed),
+        "curves": {k: [float(x) for x in v] for k, v in curves.items()},
+        "meta": dict(meta or {})}, CHECKPOINT_FORMAT)
 
 
 def load_checkpoint(path, controller: Controller | None = None) -> dict:
     """Read a checkpoint (``weights_only=True``, every tensor mapped to the CPU) and, given a
     controller, check its shapes.
 
+    A bare model state_dict (``torch.save(controller.model_state_dict())``) is read too, as
+    ``{"format": "state_dict", "model": <the state_dict>}``.
+
     Raises
     ------
     ValueError
-        If the file is not a motorloop checkpoint or a tensor's shape differs from the model's.
+        If the file is not a P1 checkpoint or a tensor's shape differs from the model's.
     """
-    path = Path(path)
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises several types for unreadable files
-        raise ValueError(f"{path}: not a readable checkpoint ({exc})") from exc
-    if isinstance(state, dict) and "format" not in state and "model" not in state:
-        state = {"format": "state_dict", "model": state}  # a bare model state_dict
-    if not isinstance(state, dict) or "model" not in state:
-        raise ValueError(f"{path}: not a motorloop checkpoint (no 'model' entry)")
+    state = checkpoints.load_checkpoint(path, (CHECKPOINT_FORMAT, checkpoints.STATE_DICT),
+                                        "P1 model checkpoint")
     if controller is not None:
-        expected = controller.model_state_dict()
-        for name, tensor in expected.items():
-            if name not in state["model"]:
-                raise ValueError(f"{path}: {name} missing from the checkpoint")
-            got = tuple(state["model"][name].shape)
-            if got != tuple(tensor.shape):
-                raise ValueError(f"{path}: {name} has shape {got}, the model expects "
-                                 f"{tuple(tensor.shape)}")
+        _check_shapes(path, state["model"], controller.model_state_dict())
     return state
+
+
+def _check_shapes(path, saved: dict, expected: dict) -> None:
+    for name, tensor in expected.items():
+        if name not in saved:
+            raise ValueError(f"{path}: {name} missing from the checkpoint")
+        got = tuple(saved[name].shape)
+        if got != tuple(tensor.shape):
+            raise ValueError(f"{path}: {name} has shape {got}, the model expects "
+                             f"{tuple(tensor.shape)}")
 
 
 def curves_dataset(curves: dict, attrs: dict | None = None) -> xr.Dataset:
