@@ -1,6 +1,8 @@
 # motorloop default run: built-in data at the papers' sizes, analyses at laptop scale.
-# Every key is described in workflow/schemas/config.schema.yaml. Overlays:
-#   --configfile profiles/tiny.yaml   (CI: seconds per rule)
+# Every key is described in workflow/schemas/config.schema.yaml; the measurements behind the
+# settings that differ from the papers are in docs/measurements.md. Blocks follow the data flow:
+# data, shared preprocessing and analyses, then P1 (p1), P2 (musim), P3 (dtdm, robot). Overlays:
+#   --configfile profiles/tiny.yaml   (CI: very small built-in data)
 #   --configfile profiles/paper.yaml  (the papers' iteration counts and sizes; GPU or cluster)
 
 profile: default    # named in the report's captions; each overlay in profiles/ sets its own
@@ -173,136 +175,24 @@ preprocess:
     only_successful: true
     behavior: [hand_pos, hand_vel, emg]
 
+lift_filter:
+  # P3 §2.4: Butterworth low-pass of the lift kinematics (height, roll)
+  rate_hz: 150.0    # sampling rate of the lift kinematics (Hz)
+  order: 4
+  cutoff_hz: 5.0    # Hz
+
 analysis:
   # P1 §2.3.2-2.3.5
-  jpca: {n_pcs: 12, epoch_ms: [-280, 220], subtract_cross_condition_mean: false}
+  jpca: {n_pcs: 12, epoch_ms: [-280, 220], subtract_cross_condition_mean: false,
+         soft_normalise: false}
   cca: {n_components: 10, epoch_ms: null}
   # the settings that reproduce the authors' DSA numbers (SPEC.md)
   dsa: {n_delays: 5, delay_interval: 2, rank: 10, score_method: angular, seed: 0, epoch_ms: null}
   bootstrap: {n_boot: 10000, confidence_level: 0.95, seed: 0}
 
-robot:
-  # P3 §2.6, §3.4. Default profile: priors by behaviour cloning (SPEC decision) and fewer trials.
-  seed: 0
-  env:
-    block_half_size_m: [0.12, 0.025, 0.025]   # elongated along x; fingers close along y
-    block_mass_kg: 2.0                         # FetchPickAndPlace block
-    torsional_friction: 0.005                  # FetchPickAndPlace block
-    com_pre_m: 0.0
-    com_post_m: 0.08
-    obj_range_m: 0.03
-    start_offset_m: [-0.04, 0.0]
-    lift_height_m: 0.1
-    success_height_m: 0.05                     # subjects lift 5 cm
-    episode_steps: 30
-  priors:
-    method: behaviour_cloning                  # paper: ddpg_her (profiles/paper.yaml)
-    n_demo_episodes: 80
-    demo_noise_std: 0.1
-    foreign_fraction: 0.3
-    bc_steps: 3000
-    bc_batch_size: 256
-    bc_lr: 1.0e-3
-    hidden: 128
-    n_eval_episodes: 20
-    ddpg_her:                                  # used by method ddpg_her only; schema defaults
-      total_timesteps: 1000000
-      learning_starts: 1000
-      learning_rate: 1.0e-3
-      buffer_size: 1000000
-      batch_size: 256
-      gamma: 0.95
-      tau: 0.05
-      train_freq_episodes: 2
-      gradient_steps: 40
-      n_sampled_goal: 4
-      goal_selection_strategy: future
-      action_noise_std: 0.2
-      net_arch: [256, 256, 256]
-      distance_threshold_m: 0.05
-      roll_tolerance_deg: 5.0
-      norm_episodes: 10
-  model: {hidden: 256, n_layers: 3, lr: 1.0e-3, batch_size: 256, buffer_capacity: 1000000}
-  mpc: {n_candidates: 500, horizon: 15, lift_weight: 0.5}   # lift_weight 0 = pure |roll| cost
-  adaptation:
-    n_warmup_trials: 30
-    n_pre_trials: 20          # paper: about 400 trials before the switch
-    n_post_trials: 30
-    updates_per_trial: 30
-    arms: [none, mse, dtdm]
-    replay: since_switch
-    reset_optimizer: true
-    reference_trials: 10
-    adapt_window: 5
-    adapt_tolerance: 0.1
-
-lift_filter:
-  rate_hz: 150.0    # sampling rate of the lift kinematics
-  order: 4
-  cutoff_hz: 5.0
-
 figures:
   pca_trajectories:
     n_components: 2
-
-dtdm:
-  # P3 (Mitchell et al. 2021): behaviour §2.4 and §3.1, DTDM §3.2, fMRI betas §2.5 and §3.3.
-  # The filter of the lift kinematics is lift_filter (above).
-  grasp: unconstrained    # grasp type analysed (lift table column grasp)
-  lift: {threshold_mm: 1.0, min_samples: 20, window_s: 0.25, error_deg: 5.0}
-  block_trials: 20        # trials per block; the conditions below are trial_in_block ranges
-  conditions:
-    pre_2_4: {group: pre, trials: [2, 4]}
-    pre_5_7: {group: pre, trials: [5, 7]}
-    pre_8_10: {group: pre, trials: [8, 10]}
-    rot_11: {group: rot, trials: [11, 11]}
-    post_12_14: {group: post, trials: [12, 14]}
-    post_15_17: {group: post, trials: [15, 17]}
-    post_18_20: {group: post, trials: [18, 20]}
-  min_trials: {prepost: 3, rot: 2}   # valid trials a subject needs for its own W_i and W_e
-  state_histogram_bins: 30
-  distance_histogram_bins: 40
-  anderson_darling: {n_resamples: 999, n_repeats: 1000}   # permutations; bootstrap resamples
-  weibull_gof: {n_mc_samples: 999}
-  max_test_samples: 500   # distances per set entering the AD tests of distance distributions
-  cvar_alpha: 0.1         # lower tail of the reward = largest 10 % of distances
-  seed: 0                 # seeds every resampling of the P3 stage
-  betas_source: table     # table: data.betas (or the built-in table); nifti: the images below
-  nifti:                  # SPM-style beta images + label atlas; null: the built-in images
-    manifest: null        # TSV: subject, run, condition, fir_bin, image[, volume]
-    atlas: null           # integer label NIfTI
-    labels: null          # TSV: index, name
-  betas:
-    n_fir_bins: 17
-    fir_bin_s: 0.4
-    pre_lift_onset_bin: 0   # the FIR window starts with the pre-lift event ...
-    lift_onset_bin: 3       # ... and lift onset falls at the start of bin 3
-    pre_lift_bins: [0, 1]
-    hrf: [6, 16, 1, 1, 6, 0, 32]   # SPM canonical double gamma
-    hrf_microtime: 16
-    lift_threshold: 0.5     # lift bins: P(lift | bin) above this (paper: bins 15-16)
-    n_features: 10          # treelet features K
-    pca_fraction: 0.5       # Fig 2: PCs needed for this fraction of the variance
-    sensorimotor_structures:   # ROI labels are "<structure> L" and "<structure> R"
-      - GM Anterior intra-parietal sulcus hIP1
-      - GM Anterior intra-parietal sulcus hIP2
-      - GM Cerebellum
-      - GM Insula Ig1
-      - GM Insula Id1
-      - GM Primary motor cortex BA4a
-      - GM Primary motor cortex BA4p
-      - GM Secondary somatosensory cortex / Parietal operculum OP1
-      - GM Secondary somatosensory cortex / Parietal operculum OP4
-      - GM Primary somatosensory cortex BA1
-      - GM Primary somatosensory cortex BA2
-      - GM Primary somatosensory cortex BA3a
-      - GM Primary somatosensory cortex BA3b
-      - GM Superior parietal lobule 5Ci
-      - GM Superior parietal lobule 7A
-  relations: {ransac_seed: 0, max_trials: 1000, residual_threshold: null}
-  figures:
-    fig6: {bins: [0, 15]}   # FIR bins of the Weibull panels
-    fig7: {subjects: null}  # two subjects to show; null = nearest the 25th/75th DTDM percentiles
 
 p1:
   # P1 (Bu et al. 2026): E/I RNN controllers of MotorNet's arm26, pretrained on reaching and
@@ -315,12 +205,12 @@ p1:
     dt_s: 0.01
     sigma_rec: 0.15
     # The paper's text writes sqrt(2/alpha) ("song"); the authors' code uses sqrt(2 alpha)
-    # ("authors"). With "song" and feedback noise 0.10 SR Dense plateaus at 8.6-9.6 cm.
+    # ("authors"). Why not "song": docs/measurements.md (p1).
     noise_scaling: authors
     feedback_noise: 0.01      # paper 0.10 (authors' code 0.01)
     spectral_radius: 1.5
-    # Paper 0.6: every muscle starts at excitation 0.98, the arm pins at its joint limits and
-    # no loss term has a gradient. -5 (MotorNet's policy default) starts the arm relaxed.
+    # Initial readout bias; paper 0.6 (why not: docs/measurements.md, p1). -5 (MotorNet's
+    # policy default) starts the arm relaxed.
     b_out_init: -5.0
     h0_std: 0.1
     enforce_dale: true
@@ -349,7 +239,7 @@ p1:
       angle_intervals_deg: [45.0, 60.0, 90.0, 120.0]
       reach_s: 0.3
   training:
-    lr: 1.0e-3                # paper 1e-4 (1e-3 is the fastest stable step here)
+    lr: 1.0e-3                # Adam step size; paper 1e-4 (docs/measurements.md, p1)
     grad_clip: 1.0
     checkpoint_every: 25
     position_window: after_movement
@@ -403,14 +293,13 @@ musim:
     # the paper's macaque arm (38-39 muscles) is not shipped: MotorNet's arm26 geometry in MJCF
     model: arm26
     # The reference code's reward (sum over x, y of reward_base^-|d|), not the paper's
-    # exp(-w_d |d|): the one the SAC bench measured (bench/bench_musim_sac.py: 5.08 cm^2 on a
-    # 4 cm circle vs 31.7 holding still); the paper's form was not measured here.
+    # exp(-w_d |d|): the one the SAC bench tried (docs/measurements.md, musim).
     reward: musim
     w_d: 5.0                  # the paper's exponential reward; used when reward: exponential
     reward_base: 1000.0
     reset_pose: on_path       # the hand starts on the path's first point (reference code)
     # The reference code ends an episode when the hand is more than 8 cm from the target (the
-    # paper says nothing: null). The bench measured its 5.08 cm^2 with it.
+    # paper says nothing: null). Used by the bench (docs/measurements.md, musim).
     terminate_distance: 0.08
     delay_ms: 0.0             # the main experiments; 60 ms is the paper's delay experiment
     frame_skip: 5             # 5 x 2 ms physics steps: 10 ms control, the recordings' bins
@@ -436,22 +325,19 @@ musim:
     train_speeds: [0, 1, 3, 4]
     speeds_hz: null           # speed of each condition (the task scalar); null: synth.layouts
   sac:
-    # Sizes and step sizes are ours (default profile: minutes on 2 cores). Measured with these
-    # settings (workflow/checkpoints/p2/README.md): 465-2249 s per controller on one core of the
-    # shared machine; µSim's MSE on the training speeds 3.87 cm^2 (kept round 350; the last
-    # round 4.76) vs 31.5 holding still vs 923 untrained, interpolated 2.31, extrapolated 14.6.
+    # Sizes and step sizes are ours (default profile); the paper's are in profiles/paper.yaml.
+    # What these settings gave: docs/measurements.md (musim).
     n_rounds: 400             # a round: one episode per env, then updates_per_round updates
     n_envs: 4
     updates_per_round: 20
     batch_episodes: 4         # whole episodes per update (reference code 8)
     buffer_episodes: 1000
     gamma: 0.99
-    tau: 0.02                 # Polyak rate (reference code 0.005): bench-measured, 300 rounds
+    tau: 0.02                 # Polyak rate (reference code 0.005; chosen on the bench)
     lr: 1.0e-3                # Adam (reference code 3e-4)
-    init_temperature: 0.05    # initial SAC temperature (reference code 1): bench-measured
-    # The reference code's feed-forward twin critic, not the paper's two RNN layers: on the
-    # bench the RNN critic (width 128, 400 rounds, 369 s) reached 18.8 cm^2 (0.59 of holding
-    # still), the feed-forward one 5.08 cm^2 in 300 rounds, 178 s.
+    init_temperature: 0.05    # initial SAC temperature (reference code 1; chosen on the bench)
+    # The reference code's feed-forward twin critic, not the paper's two RNN layers (the bench
+    # comparison: docs/measurements.md, musim).
     critic: feedforward
     n_ff: 256
     n_rnn: 256
@@ -465,17 +351,19 @@ musim:
     log_every: 25
     eval_every: 25            # rounds between deterministic evaluations (training curves)
     # The controller kept: the evaluated policy with the lowest MSE on the training speeds (the
-    # paper does not say; the evaluation swings between rounds: 3.9 cm^2 at round 350, 48.5 at
-    # 375). "last" keeps the last round's.
+    # paper does not say; the evaluation swings between rounds: docs/measurements.md, musim).
+    # "last" keeps the last round's.
     keep: best
+    critic_input: observation # what the critics read: the policy's observation, or state
+    delay_ramp_start: null    # delay curriculum start round; null: the full delay from round 0
+    delay_ramp_rounds: 1      # rounds per added control step of delay (delay_ramp_start)
   # The controllers the stage trains, each the musim.env and musim.sac above with these changes:
   # µSim itself, ηµSim (§2.3, §3.13: RNN units follow the recorded neurons, musim.nusim) and the
   # delay experiment (§2.6: the whole observation 60 ms old).
   # The delayed controller does not learn the task when trained like µSim with the delay from
-  # the start (400 rounds: 547 cm^2 on the training speeds, holding still 31): its training
-  # episodes end after about 11 steps. It is trained differently, not with another model, task
-  # or loss (workflow/checkpoints/p2/README.md has what was tried): its critics read the
-  # present, undelayed state (they only train the policy, which sees the 60 ms old
+  # the start (docs/measurements.md, musim): its training episodes end after a few steps. It is
+  # trained differently, not with another model, task or loss (workflow/checkpoints/p2/README.md
+  # has what was tried): its critics read the present, undelayed state (they only train the policy, which sees the 60 ms old
   # observation); a curriculum, µSim's training without delay for 150 rounds, then 10 ms more
   # every 100 rounds up to 60 ms at round 650; episodes end at 25 cm from the target, not 8;
   # 2000 rounds.
@@ -491,8 +379,8 @@ musim:
     # outputs, the recordings in Hz).
     n_units: null
   # The default run loads controllers this workflow trained with exactly these settings
-  # (workflow/checkpoints/p2/README.md) instead of training them (minutes each on one core);
-  # use_pretrained: false trains them here.
+  # (workflow/checkpoints/p2/README.md) instead of training them; use_pretrained: false
+  # trains them here.
   use_pretrained: true
   pretrained:
     musim: workflow/checkpoints/p2/musim.pt
@@ -504,17 +392,14 @@ musim:
     # (train_openloop). The paper gives no size or training settings for it: 256 tanh units as
     # the µSim RNN, and the µSim constraints alpha, beta (§3.12, after ref. [21]).
     n_hidden: 256
-    # Leaky units: with tau = one bin (a discrete RNN like µSim's) the network did not learn the
-    # EMG from a constant input in 500 steps (R² ~ 0 at gain 1 and 1.5); at 50 ms it fits the
-    # training speeds to R² 0.97 within 150 steps (prototype, tiny session).
+    # Leaky units (ms); with tau = one bin (a discrete RNN like µSim's) the network did not
+    # learn the EMG from a constant input (docs/measurements.md, musim.openloop).
     tau_ms: 50.0
-    # Initial recurrent weights N(0, gain^2 / n_hidden). Measured on the default session (EMG R²
-    # train / interpolated / extrapolated; compare_musim's LRA R² of the rates, same order):
-    # gain 1.5 (a chaotic start): EMG 0.978 / 0.701 / -0.583, LRA -10.4 / -5.08 / -0.73;
-    # gain 1.0: EMG 0.975 / 0.946 / -0.365, LRA -1.85 / -0.66 / -0.47. 1.0 for its better EMG
-    # on unseen speeds (the EMG alone decided; the neurons played no part).
+    # Initial recurrent weights N(0, gain^2 / n_hidden). 1.0 rather than 1.5 (a chaotic start)
+    # for its better EMG on unseen speeds; the EMG alone decided, the neurons played no part
+    # (docs/measurements.md, musim.openloop).
     gain: 1.0
-    n_iterations: 1000        # full-batch Adam steps (train_openloop 120-173 s, shared 2 cores)
+    n_iterations: 1000        # full-batch Adam steps
     lr: 1.0e-3
     grad_clip: 1.0            # gradient-norm clip against exploding gradients over 200 steps
     l2_weight: 0.001          # alpha: L2 on input and output weights
@@ -596,12 +481,124 @@ musim:
     sac:
       # The sizes of the reaching run; everything else is musim.sac's (the same algorithm,
       # step sizes and widths as the cycling µSim). A reach is 100 steps, half a cycling
-      # episode: measured on the shared 2-core machine, 1.0 CPU-s a round (250 rounds with a
-      # snapshot every 10: 252 CPU-s), so 170 rounds take about 3 min on one core. Deterministic
-      # MSE on the 8 reaches of C_co_1 at round 170: 3.56 cm^2 vs 18.3 holding still vs 855
-      # untrained; it oscillates (round 150: 14.0, 190: 2.28, 220: 9.79).
+      # episode. Its time per round and its MSE at round 170: docs/measurements.md
+      # (musim.reaching).
       n_rounds: 170
       # Rounds between deterministic evaluations, and between the policy snapshots kept as
       # further controllers: the sweep from random to trained over which Fig. 5e relates
       # Procrustes disparity to kinematic MSE (the paper trained several controllers).
       eval_every: 10
+
+dtdm:
+  # P3 (Mitchell et al. 2021): behaviour §2.4 and §3.1, DTDM §3.2, fMRI betas §2.5 and §3.3.
+  # The filter of the lift kinematics is lift_filter (above).
+  grasp: unconstrained    # grasp type analysed (lift table column grasp)
+  lift: {threshold_mm: 1.0, min_samples: 20, window_s: 0.25, error_deg: 5.0}
+  block_trials: 20        # trials per block; the conditions below are trial_in_block ranges
+  conditions:
+    pre_2_4: {group: pre, trials: [2, 4]}
+    pre_5_7: {group: pre, trials: [5, 7]}
+    pre_8_10: {group: pre, trials: [8, 10]}
+    rot_11: {group: rot, trials: [11, 11]}
+    post_12_14: {group: post, trials: [12, 14]}
+    post_15_17: {group: post, trials: [15, 17]}
+    post_18_20: {group: post, trials: [18, 20]}
+  min_trials: {prepost: 3, rot: 2}   # valid trials a subject needs for its own W_i and W_e
+  state_histogram_bins: 30
+  distance_histogram_bins: 40
+  anderson_darling: {n_resamples: 999, n_repeats: 1000}   # permutations; bootstrap resamples
+  weibull_gof: {n_mc_samples: 999}
+  max_test_samples: 500   # distances per set entering the AD tests of distance distributions
+  cvar_alpha: 0.1         # lower tail of the reward = largest 10 % of distances
+  seed: 0                 # seeds every resampling of the P3 stage
+  betas_source: table     # table: data.betas (or the built-in table); nifti: the images below
+  nifti:                  # SPM-style beta images + label atlas; null: the built-in images
+    manifest: null        # TSV: subject, run, condition, fir_bin, image[, volume]
+    atlas: null           # integer label NIfTI
+    labels: null          # TSV: index, name
+  betas:
+    n_fir_bins: 17
+    fir_bin_s: 0.4
+    pre_lift_onset_bin: 0   # the FIR window starts with the pre-lift event ...
+    lift_onset_bin: 3       # ... and lift onset falls at the start of bin 3
+    pre_lift_bins: [0, 1]
+    hrf: [6, 16, 1, 1, 6, 0, 32]   # SPM canonical double gamma
+    hrf_microtime: 16
+    lift_threshold: 0.5     # lift bins: P(lift | bin) above this (paper: bins 15-16)
+    n_features: 10          # treelet features K
+    pca_fraction: 0.5       # Fig 2: PCs needed for this fraction of the variance
+    sensorimotor_structures:   # ROI labels are "<structure> L" and "<structure> R"
+      - GM Anterior intra-parietal sulcus hIP1
+      - GM Anterior intra-parietal sulcus hIP2
+      - GM Cerebellum
+      - GM Insula Ig1
+      - GM Insula Id1
+      - GM Primary motor cortex BA4a
+      - GM Primary motor cortex BA4p
+      - GM Secondary somatosensory cortex / Parietal operculum OP1
+      - GM Secondary somatosensory cortex / Parietal operculum OP4
+      - GM Primary somatosensory cortex BA1
+      - GM Primary somatosensory cortex BA2
+      - GM Primary somatosensory cortex BA3a
+      - GM Primary somatosensory cortex BA3b
+      - GM Superior parietal lobule 5Ci
+      - GM Superior parietal lobule 7A
+  relations: {ransac_seed: 0, max_trials: 1000, residual_threshold: null}
+  figures:
+    fig6: {bins: [0, 15]}   # FIR bins of the Weibull panels
+    fig7: {subjects: null}  # two subjects to show; null = nearest the 25th/75th DTDM percentiles
+
+robot:
+  # P3 §2.6, §3.4. Default profile: priors by behaviour cloning (SPEC decision) and fewer trials.
+  seed: 0
+  env:
+    block_half_size_m: [0.12, 0.025, 0.025]   # elongated along x; fingers close along y
+    block_mass_kg: 2.0                         # FetchPickAndPlace block
+    torsional_friction: 0.005                  # FetchPickAndPlace block
+    com_pre_m: 0.0
+    com_post_m: 0.08
+    obj_range_m: 0.03
+    start_offset_m: [-0.04, 0.0]
+    lift_height_m: 0.1
+    success_height_m: 0.05                     # subjects lift 5 cm
+    episode_steps: 30
+  priors:
+    method: behaviour_cloning                  # paper: ddpg_her (profiles/paper.yaml)
+    n_demo_episodes: 80
+    demo_noise_std: 0.1
+    foreign_fraction: 0.3
+    bc_steps: 3000
+    bc_batch_size: 256
+    bc_lr: 1.0e-3
+    hidden: 128
+    n_eval_episodes: 20
+    ddpg_her:                                  # used by method ddpg_her only; schema defaults
+      total_timesteps: 1000000
+      learning_starts: 1000
+      learning_rate: 1.0e-3
+      buffer_size: 1000000
+      batch_size: 256
+      gamma: 0.95
+      tau: 0.05
+      train_freq_episodes: 2
+      gradient_steps: 40
+      n_sampled_goal: 4
+      goal_selection_strategy: future
+      action_noise_std: 0.2
+      net_arch: [256, 256, 256]
+      distance_threshold_m: 0.05
+      roll_tolerance_deg: 5.0
+      norm_episodes: 10
+  model: {hidden: 256, n_layers: 3, lr: 1.0e-3, batch_size: 256, buffer_capacity: 1000000}
+  mpc: {n_candidates: 500, horizon: 15, lift_weight: 0.5}   # lift_weight 0 = pure |roll| cost
+  adaptation:
+    n_warmup_trials: 30
+    n_pre_trials: 20          # paper: about 400 trials before the switch
+    n_post_trials: 30
+    updates_per_trial: 30
+    arms: [none, mse, dtdm]
+    replay: since_switch
+    reset_optimizer: true
+    reference_trials: 10
+    adapt_window: 5
+    adapt_tolerance: 0.1

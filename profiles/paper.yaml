@@ -22,22 +22,6 @@ lift_filter:
   rate_hz: 150.0
   order: 4
   cutoff_hz: 5.0
-dtdm:
-  anderson_darling: {n_resamples: 9999, n_repeats: 10000}
-  weibull_gof: {n_mc_samples: 9999}
-  max_test_samples: 1000
-  cvar_alpha: 0.1
-  betas: {n_fir_bins: 17, fir_bin_s: 0.4, pre_lift_bins: [0, 1], n_features: 10}
-robot:
-  priors:
-    method: ddpg_her           # the paper's DDPG + HER at the defaults of OpenAI baselines' HER
-    ddpg_her: {total_timesteps: 1000000, learning_starts: 1000, learning_rate: 1.0e-3,
-               buffer_size: 1000000, batch_size: 256, gamma: 0.95, tau: 0.05,
-               train_freq_episodes: 2, gradient_steps: 40, n_sampled_goal: 4,
-               goal_selection_strategy: future, action_noise_std: 0.2,
-               net_arch: [256, 256, 256], distance_threshold_m: 0.05, roll_tolerance_deg: 5.0,
-               norm_episodes: 10}
-  adaptation: {n_warmup_trials: 30, n_pre_trials: 370, n_post_trials: 400}
 p1:
   # the paper's model and optimiser (Table 1, Table 2, §2.2.4), trained here from scratch
   model: {noise_scaling: song, feedback_noise: 0.1, b_out_init: 0.6}
@@ -73,3 +57,19 @@ musim:
   # the paper gives no training length for reaching: as long as its cycling run; a snapshot
   # every 250 rounds gives 19 controllers between random and trained
   reaching: {sac: {n_rounds: 5000, eval_every: 250}}
+dtdm:
+  anderson_darling: {n_resamples: 9999, n_repeats: 10000}
+  weibull_gof: {n_mc_samples: 9999}
+  max_test_samples: 1000
+  cvar_alpha: 0.1
+  betas: {n_fir_bins: 17, fir_bin_s: 0.4, pre_lift_bins: [0, 1], n_features: 10}
+robot:
+  priors:
+    method: ddpg_her           # the paper's DDPG + HER at the defaults of OpenAI baselines' HER
+    ddpg_her: {total_timesteps: 1000000, learning_starts: 1000, learning_rate: 1.0e-3,
+               buffer_size: 1000000, batch_size: 256, gamma: 0.95, tau: 0.05,
+               train_freq_episodes: 2, gradient_steps: 40, n_sampled_goal: 4,
+               goal_selection_strategy: future, action_noise_std: 0.2,
+               net_arch: [256, 256, 256], distance_threshold_m: 0.05, roll_tolerance_deg: 5.0,
+               norm_episodes: 10}
+  adaptation: {n_warmup_trials: 30, n_pre_trials: 370, n_post_trials: 400}

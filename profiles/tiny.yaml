@@ -1,4 +1,4 @@
-# CI profile: the real workflow on very small built-in data (seconds per rule).
+# CI profile: the real workflow on very small built-in data.
 profile: tiny
 synth:
   sessions:
@@ -21,15 +21,6 @@ synth:
 analysis:
   bootstrap: {n_boot: 1000}
   dsa: {rank: 6}
-dtdm:
-  anderson_darling: {n_resamples: 99, n_repeats: 50}
-  weibull_gof: {n_mc_samples: 99}
-  max_test_samples: 200
-robot:
-  priors: {n_demo_episodes: 20, bc_steps: 800, n_eval_episodes: 5}
-  mpc: {n_candidates: 100}
-  adaptation: {n_warmup_trials: 4, n_pre_trials: 4, n_post_trials: 4, updates_per_trial: 10,
-               reference_trials: 2, adapt_window: 2}
 p1:
   model: {n_units: 20}
   tasks:
@@ -65,3 +56,12 @@ musim:
   openloop: {n_hidden: 16, n_iterations: 20, log_every: 5}
   reaching:
     sac: {n_rounds: 2, eval_every: 1}
+dtdm:
+  anderson_darling: {n_resamples: 99, n_repeats: 50}
+  weibull_gof: {n_mc_samples: 99}
+  max_test_samples: 200
+robot:
+  priors: {n_demo_episodes: 20, bc_steps: 800, n_eval_episodes: 5}
+  mpc: {n_candidates: 100}
+  adaptation: {n_warmup_trials: 4, n_pre_trials: 4, n_post_trials: 4, updates_per_trial: 10,
+               reference_trials: 2, adapt_window: 2}

@@ -5,7 +5,7 @@ description: >
   and profiles/paper.yaml overlay it. Unknown keys are errors, so a typo cannot pass silently.
 type: object
 additionalProperties: false
-required: [seed, device, data, synth, preprocess, analysis, lift_filter, figures, dtdm, robot, p1, musim]
+required: [seed, device, data, synth, preprocess, lift_filter, analysis, figures, p1, musim, dtdm, robot]
 
 $defs:
   epoch:
@@ -49,18 +49,20 @@ $defs:
   co_layout:
     type: object
     additionalProperties: false
+    description: centre-out targets around one or more centres (P1 §2.2)
     required: [centres_joint_deg, radii_m, n_directions, reach_s]
     properties:
-      centres_joint_deg: {$ref: "#/$defs/joint_centres"}
+      centres_joint_deg: {$ref: "#/$defs/joint_centres", description: "centres of the target rings as [shoulder, elbow] joint angles (deg)"}
       radii_m: {$ref: "#/$defs/positive_list", description: target distances from the centre (m)}
       n_directions: {type: integer, minimum: 2, description: targets per ring}
       reach_s: {type: number, exclusiveMinimum: 0, description: reach duration (s)}
   dr_layout:
     type: object
     additionalProperties: false
+    description: double-reach configurations (P1 §2.2)
     required: [centres_joint_deg, radii_m, angle_intervals_deg, reach_s]
     properties:
-      centres_joint_deg: {$ref: "#/$defs/joint_centres"}
+      centres_joint_deg: {$ref: "#/$defs/joint_centres", description: "centres of the target rings as [shoulder, elbow] joint angles (deg)"}
       radii_m: {$ref: "#/$defs/positive_list", description: ring radii (m)}
       angle_intervals_deg: {$ref: "#/$defs/positive_list", description: "angle between neighbouring targets; divides 360"}
       reach_s: {type: number, exclusiveMinimum: 0, description: duration of each of the two reaches (s)}
@@ -94,20 +96,19 @@ $defs:
         maxItems: 2
         items: {type: [number, "null"]}
         description: window around the event (ms); stop null = crop to the shortest trial (RTT)
-      smooth_sigma_ms: {type: number, minimum: 0, default: 50, description: Gaussian kernel sd (ms)}
-      sqrt: {type: boolean, default: true, description: square-root transform of the rates}
-      min_rate_hz: {type: number, minimum: 0, default: 1.0, description: drop units under this mean rate}
-      resample_ms: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: cubic-spline resampling step (ms)}
-      average: {type: boolean, default: true, description: trial-average per condition (false keeps trials)}
-      n_reaches: {type: [integer, "null"], minimum: 1, default: null, description: keep trials with exactly this many reaches}
-      soft_norm_offset_hz: {type: [number, "null"], minimum: 0, default: 5.0, description: "soft normalisation f / (range + offset); null = off"}
-      mean_centre: {type: boolean, default: true, description: subtract each unit's mean}
+      smooth_sigma_ms: {type: number, minimum: 0, description: "Gaussian smoothing kernel sd (ms; P1 50, P2 cycling 20)"}
+      sqrt: {type: boolean, description: "square-root transform of the rates (P1 yes, P2 cycling no)"}
+      min_rate_hz: {type: number, minimum: 0, default: 1.0, description: drop units whose mean rate over the session is under this (Hz)}
+      resample_ms: {type: [number, "null"], exclusiveMinimum: 0, description: "cubic-spline resampling step (ms; P1 CO 10); null = keep the bins"}
+      average: {type: boolean, description: trial-average per condition (false keeps trials)}
+      n_reaches: {type: [integer, "null"], minimum: 1, description: "keep trials with exactly this many reaches (P1 RTT 4); null = all"}
+      soft_norm_offset_hz: {type: [number, "null"], minimum: 0, description: "soft normalisation f / (range + offset) (Hz; P1 5); null = off"}
+      mean_centre: {type: boolean, description: subtract each unit's mean after the normalisation}
       only_successful: {type: boolean, default: true, description: exclude trials whose success column is false}
       behavior:
         type: array
         items: {type: string}
-        default: [hand_pos, hand_vel]
-        description: /processing/behavior series averaged like the rates
+        description: /processing/behavior series averaged like the rates (the cycling session also emg)
 
 properties:
   profile:
@@ -117,7 +118,7 @@ properties:
     description: >
       name of the settings a run used (default, tiny, paper, or your overlay's), shown in the
       captions of snakemake --report; no rule reads it
-  seed: {type: integer, minimum: 0, description: seeds every built-in data generator}
+  seed: {type: integer, minimum: 0, description: seeds every built-in data generator (each item gets its own stream)}
   device: {type: string, pattern: "^(cpu|cuda(:[0-9]+)?)$", default: cpu,
            description: "torch device of the P1 rules that run a model (train_model, evaluate_behaviour,
              simulate_activity): cpu, cuda or cuda:N; results do not depend on it (random draws on
@@ -130,22 +131,22 @@ properties:
       nwb:
         type: object
         default: {}
-        description: session name -> NWB file replacing that built-in session
+        description: "session name (e.g. C_co_1) -> NWB file (NLB dandiset layout) replacing that built-in session"
         additionalProperties: {type: string}
       extra_sessions:
         type: object
         default: {}
-        description: "further sessions: name -> {path, task, subject}"
+        description: "further sessions of your own: name -> {path: NWB file, task, subject}"
         additionalProperties:
           type: object
           additionalProperties: false
           required: [path, task, subject]
           properties:
-            path: {type: string}
-            task: {type: string, enum: [co, rtt, dr, cycling]}
-            subject: {type: string}
-      betas: {type: [string, "null"], default: null, description: tidy beta table (TSV/CSV)}
-      lift: {type: [string, "null"], default: null, description: tidy lift kinematics table (TSV/CSV)}
+            path: {type: string, description: the session's NWB file}
+            task: {type: string, enum: [co, rtt, dr, cycling], description: "the task, which picks its preprocess block (co, rtt, dr, cycling)"}
+            subject: {type: string, description: subject name (as in the session counts of synth.sessions)}
+      betas: {type: [string, "null"], default: null, description: "P3 tidy FIR beta table (TSV/CSV: subject, run, condition, fir_bin, roi, beta); null = built-in"}
+      lift: {type: [string, "null"], default: null, description: "P3 tidy lift kinematics table (TSV/CSV, 150 Hz traces with trial metadata); null = built-in"}
   synth:
     type: object
     additionalProperties: false
@@ -157,30 +158,30 @@ properties:
         description: latent dynamics of the synthetic populations
         properties:
           rotation_hz: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, description: rotation frequency of each latent plane}
-          decay_per_s: {type: number, minimum: 0}
-          prep_tau_s: {type: number, exclusiveMinimum: 0}
-          lead_s: {type: number, minimum: 0}
-          prep_radius: {type: number, exclusiveMinimum: 0}
-          cis_amplitude: {type: number, minimum: 0}
+          decay_per_s: {type: number, minimum: 0, description: "decay rate of the rotation after it starts (1/s)"}
+          prep_tau_s: {type: number, exclusiveMinimum: 0, description: "time constant of the approach to the preparatory state (s)"}
+          lead_s: {type: number, minimum: 0, description: "how long before movement onset the rotation starts (s)"}
+          prep_radius: {type: number, exclusiveMinimum: 0, description: "norm of the preparatory state in each plane (latent units)"}
+          cis_amplitude: {type: number, minimum: 0, description: "peak of the condition-invariant signal around movement onset (latent units)"}
       population:
         type: object
         additionalProperties: false
         description: unit rates and tuning
         properties:
-          median_rate_hz: {type: number, exclusiveMinimum: 0}
-          rate_log_sd: {type: number, minimum: 0}
-          loading_scale: {type: number, minimum: 0}
-          low_rate_fraction: {type: number, minimum: 0, maximum: 1}
-          low_rate_hz: {type: number, minimum: 0}
+          median_rate_hz: {type: number, exclusiveMinimum: 0, description: "median baseline firing rate of the units (Hz; log-normal across units)"}
+          rate_log_sd: {type: number, minimum: 0, description: "sd of the log baseline rate across units"}
+          loading_scale: {type: number, minimum: 0, description: "scale of the random loadings of the units on the latents (rates = baseline x exp(loadings z))"}
+          low_rate_fraction: {type: number, minimum: 0, maximum: 1, description: "fraction of untuned units firing at low_rate_hz (dropped by preprocess min_rate_hz)"}
+          low_rate_hz: {type: number, minimum: 0, description: "rate of those untuned units (Hz)"}
       sessions:
         type: object
         additionalProperties: false
         description: task -> subject -> session counts
         properties:
-          co: {$ref: "#/$defs/subjects_of_task"}
-          rtt: {$ref: "#/$defs/subjects_of_task"}
-          dr: {$ref: "#/$defs/subjects_of_task"}
-          cycling: {$ref: "#/$defs/subjects_of_task"}
+          co: {$ref: "#/$defs/subjects_of_task", description: "centre-out sessions (P1 §2.3.1: monkeys C and M, 5 sessions each): subject -> session counts"}
+          rtt: {$ref: "#/$defs/subjects_of_task", description: "random-target-touch sessions (P1: 1 session, 61 units, 140 trials): subject -> session counts"}
+          dr: {$ref: "#/$defs/subjects_of_task", description: "double-reach sessions (P1: 118 units, 739 trials): subject -> session counts"}
+          cycling: {$ref: "#/$defs/subjects_of_task", description: "cycling sessions (P2 §3.1.1): subject -> session counts"}
       layouts:
         type: object
         additionalProperties: false
@@ -190,94 +191,102 @@ properties:
             type: object
             additionalProperties: false
             properties:
-              n_targets: {type: integer, minimum: 1}
-              radius_mm: {type: number, exclusiveMinimum: 0}
-              reach_s: {type: number, exclusiveMinimum: 0}
-              pre_s: {type: number, minimum: 0}
-              delay_s: {$ref: "#/$defs/range"}
-              reaction_s: {$ref: "#/$defs/range"}
-              post_s: {type: number, minimum: 0}
+              n_targets: {type: integer, minimum: 1, description: "targets evenly spaced on the circle"}
+              radius_mm: {type: number, exclusiveMinimum: 0, description: "target distance from the centre (mm)"}
+              reach_s: {type: number, exclusiveMinimum: 0, description: "reach duration (s)"}
+              pre_s: {type: number, minimum: 0, description: "time from trial start to target onset (s)"}
+              delay_s: {$ref: "#/$defs/range", description: "[min, max] of the uniform target-to-GO delay (s)"}
+              reaction_s: {$ref: "#/$defs/range", description: "[min, max] of the uniform GO-to-movement-onset time (s)"}
+              post_s: {type: number, minimum: 0, description: "time from movement onset to trial end (s)"}
           rtt:
             type: object
             additionalProperties: false
             properties:
-              workspace_mm: {type: number, exclusiveMinimum: 0}
-              target_distance_mm: {$ref: "#/$defs/range"}
-              reaches_per_trial: {type: array, items: {type: integer, minimum: 1}, minItems: 1}
-              reaches_probability: {type: array, items: {type: number, minimum: 0}, minItems: 1}
-              reach_s: {type: number, exclusiveMinimum: 0}
-              pre_s: {type: number, minimum: 0}
-              reaction_s: {$ref: "#/$defs/range"}
-              post_s: {type: number, minimum: 0}
+              workspace_mm: {type: number, exclusiveMinimum: 0, description: "side of the square workspace the targets stay in (mm)"}
+              target_distance_mm: {$ref: "#/$defs/range", description: "[min, max] distance of each target from the previous position (mm)"}
+              reaches_per_trial: {type: array, items: {type: integer, minimum: 1}, minItems: 1, description: "possible numbers of reaches in a trial"}
+              reaches_probability: {type: array, items: {type: number, minimum: 0}, minItems: 1, description: "probability of each entry of reaches_per_trial (sums to 1)"}
+              reach_s: {type: number, exclusiveMinimum: 0, description: "duration of each reach (s)"}
+              pre_s: {type: number, minimum: 0, description: "time from trial start to the first target (s)"}
+              reaction_s: {$ref: "#/$defs/range", description: "[min, max] of the uniform target-to-movement-onset time of each reach (s)"}
+              post_s: {type: number, minimum: 0, description: "time from the last reach to trial end (s)"}
           dr:
             type: object
             additionalProperties: false
             properties:
-              n_directions: {type: integer, minimum: 1}
-              separations_deg: {type: array, items: {type: number}, minItems: 1}
-              radius_mm: {type: number, exclusiveMinimum: 0}
-              reach_s: {type: number, exclusiveMinimum: 0}
-              pause_s: {$ref: "#/$defs/range"}
-              pre_s: {type: number, minimum: 0}
-              delay_s: {$ref: "#/$defs/range"}
-              reaction_s: {$ref: "#/$defs/range"}
-              post_s: {type: number, minimum: 0}
+              n_directions: {type: integer, minimum: 1, description: "first-reach directions evenly spaced on the circle"}
+              separations_deg: {type: array, items: {type: number}, minItems: 1, description: "angle of the second reach relative to the first (deg); configurations = n_directions x these"}
+              radius_mm: {type: number, exclusiveMinimum: 0, description: "length of each reach (mm)"}
+              reach_s: {type: number, exclusiveMinimum: 0, description: "duration of each of the two reaches (s)"}
+              pause_s: {$ref: "#/$defs/range", description: "[min, max] of the uniform pause between the two reaches (s)"}
+              pre_s: {type: number, minimum: 0, description: "time from trial start to target onset (s)"}
+              delay_s: {$ref: "#/$defs/range", description: "[min, max] of the uniform target-to-GO delay (s)"}
+              reaction_s: {$ref: "#/$defs/range", description: "[min, max] of the uniform GO-to-first-movement time (s)"}
+              post_s: {type: number, minimum: 0, description: "time from the second movement onset to trial end (s)"}
           cycling:
             type: object
             additionalProperties: false
             properties:
-              speeds_hz: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1}
-              radius_mm: {type: number, exclusiveMinimum: 0}
-              cycle_duration_s: {type: number, exclusiveMinimum: 0}
-              pre_s: {type: number, minimum: 0}
-              reaction_s: {$ref: "#/$defs/range"}
-              post_s: {type: number, minimum: 0}
-              n_muscles: {type: integer, minimum: 1}
+              speeds_hz: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 1, description: "cycling speed of each condition (Hz; P2: 8 speeds)"}
+              radius_mm: {type: number, exclusiveMinimum: 0, description: "radius of the hand circle (mm)"}
+              cycle_duration_s: {type: number, exclusiveMinimum: 0, description: "duration of the cycling in each trial (s)"}
+              pre_s: {type: number, minimum: 0, description: "time from trial start to the earliest movement onset (s)"}
+              reaction_s: {$ref: "#/$defs/range", description: "[min, max] of the uniform extra delay of movement onset (s)"}
+              post_s: {type: number, minimum: 0, description: "time from the end of cycling to trial end (s)"}
+              n_muscles: {type: integer, minimum: 1, description: "EMG channels recorded (behaviour series emg)"}
       subjects:
         type: object
         additionalProperties: false
         description: P3 subjects and their ground-truth adaptation
         properties:
-          n_subjects: {type: integer, minimum: 1}
-          n_runs: {type: integer, minimum: 1}
-          jump_deg: {$ref: "#/$defs/range"}
-          decay_trials: {$ref: "#/$defs/range"}
-          baseline_deg: {$ref: "#/$defs/range"}
+          n_subjects: {type: integer, minimum: 1, description: "P3 subjects (paper 16)"}
+          n_runs: {type: integer, minimum: 1, description: "scanned runs per subject (paper 6)"}
+          jump_deg: {$ref: "#/$defs/range", description: "[min, max] of the uniform per-subject roll error after a centre-of-mass switch (deg)"}
+          decay_trials: {$ref: "#/$defs/range", description: "[min, max] of the uniform per-subject decay of that error (trials)"}
+          baseline_deg: {$ref: "#/$defs/range", description: "[min, max] of the uniform per-subject sd of the roll noise (deg)"}
       betas:
         type: object
         additionalProperties: false
         description: synthetic FIR betas
         properties:
-          n_structures: {type: integer, minimum: 1, maximum: 62}
-          n_fir_bins: {type: integer, minimum: 1}
-          fir_bin_s: {type: number, exclusiveMinimum: 0}
-          lift_bin: {type: integer, minimum: 0}
-          reach_before_lift_s: {type: number, minimum: 0}
-          lift_amplitude: {type: number}
-          reach_amplitude: {type: number}
-          subject_sd: {type: number, minimum: 0}
-          noise_sd: {type: number, minimum: 0}
-          rotation_effect: {type: number}
+          n_structures: {type: integer, minimum: 1, maximum: 62, description: "atlas structures simulated, sensorimotor ones first (Juelich: 62 bilateral)"}
+          n_fir_bins: {type: integer, minimum: 1, description: "FIR bins per beta series (paper 17)"}
+          fir_bin_s: {type: number, exclusiveMinimum: 0, description: "FIR bin width (s; paper 0.4)"}
+          lift_bin: {type: integer, minimum: 0, description: "FIR bin at whose start lift onset falls"}
+          reach_before_lift_s: {type: number, minimum: 0, description: "time from the reach response to lift onset (s)"}
+          lift_amplitude: {type: number, description: "amplitude of the lift response (beta units)"}
+          reach_amplitude: {type: number, description: "amplitude of the reach response (beta units)"}
+          subject_sd: {type: number, minimum: 0, description: "sd of each subject's offset per ROI (beta units)"}
+          noise_sd: {type: number, minimum: 0, description: "sd of the noise of each beta (beta units)"}
+          rotation_effect: {type: number, description: "size of the extra response on rotation trials for a subject with the mean roll jump (beta units)"}
       lift:
         type: object
         additionalProperties: false
         description: synthetic lift kinematics
         properties:
-          trials_per_run: {type: integer, minimum: 1}
-          rate_hz: {type: number, exclusiveMinimum: 0}
-          trial_duration_s: {type: number, exclusiveMinimum: 0}
-          lift_onset_s: {$ref: "#/$defs/range"}
-          lift_height_mm: {type: number, exclusiveMinimum: 0}
-          no_lift_fraction: {type: number, minimum: 0, maximum: 1}
+          trials_per_run: {type: integer, minimum: 1, description: "trials per scanned run (paper 40)"}
+          rate_hz: {type: number, exclusiveMinimum: 0, description: "sampling rate of the kinematics (Hz; paper 150)"}
+          trial_duration_s: {type: number, exclusiveMinimum: 0, description: "length of each trial's traces (s)"}
+          lift_onset_s: {$ref: "#/$defs/range", description: "[min, max] of the uniform lift onset within a trial (s)"}
+          lift_height_mm: {type: number, exclusiveMinimum: 0, description: "height the object is lifted to (mm)"}
+          no_lift_fraction: {type: number, minimum: 0, maximum: 1, description: "fraction of trials without a lift (excluded by the lift-onset rule and counted)"}
   preprocess:
     type: object
     additionalProperties: false
     description: spike preprocessing per task
     properties:
-      co: {$ref: "#/$defs/preprocess_block"}
-      rtt: {$ref: "#/$defs/preprocess_block"}
-      dr: {$ref: "#/$defs/preprocess_block"}
-      cycling: {$ref: "#/$defs/preprocess_block"}
+      co: {$ref: "#/$defs/preprocess_block", description: "centre-out sessions (P1 §2.3.1: 30 ms bins, -500 .. 500 ms around movement onset)"}
+      rtt: {$ref: "#/$defs/preprocess_block", description: "random-target-touch sessions (P1 §2.3.1: 10 ms bins, four-reach trials)"}
+      dr: {$ref: "#/$defs/preprocess_block", description: "double-reach sessions (P1 §2.3.1: 10 ms bins, -1300 .. 1000 ms)"}
+      cycling: {$ref: "#/$defs/preprocess_block", description: "cycling sessions (P2 §3.1.1: 20 ms smoothing, trial average per speed)"}
+  lift_filter:
+    type: object
+    additionalProperties: false
+    description: Butterworth low-pass of the lift kinematics (P3 §2.4)
+    properties:
+      rate_hz: {type: number, exclusiveMinimum: 0, default: 150.0, description: "sampling rate of the kinematics (Hz; P3 150)"}
+      order: {type: integer, minimum: 1, default: 4, description: "filter order (P3 4)"}
+      cutoff_hz: {type: number, exclusiveMinimum: 0, default: 5.0, description: "cut-off frequency (Hz; P3 5)"}
   analysis:
     type: object
     additionalProperties: false
@@ -287,268 +296,44 @@ properties:
         type: object
         additionalProperties: false
         properties:
-          n_pcs: {type: integer, minimum: 2, multipleOf: 2, default: 12, description: PCs the dynamics are fitted in (P1 12, P2 4)}
-          epoch_ms: {$ref: "#/$defs/epoch", description: window around the alignment event}
-          subtract_cross_condition_mean: {type: boolean, default: false, description: P1 keeps the mean}
-          soft_normalise: {type: boolean, default: false, description: soft-normalise again before jPCA}
+          n_pcs: {type: integer, minimum: 2, multipleOf: 2, default: 12, description: "PCs the dynamics are fitted in (P1 12, Fig. 4 jPCA)"}
+          epoch_ms: {$ref: "#/$defs/epoch", description: "[start, stop] around the alignment event (ms; P1 -280 .. 220 around movement onset); null = the whole window"}
+          subtract_cross_condition_mean: {type: boolean, default: false, description: "remove the mean over conditions before PCA (P1: false, the mean is kept)"}
+          soft_normalise: {type: boolean, default: false, description: "soft-normalise each unit again before jPCA (false: the preprocessing already did)"}
       cca:
         type: object
         additionalProperties: false
         properties:
-          n_components: {type: integer, minimum: 1, default: 10, description: PCs per dataset before CCA}
-          epoch_ms: {$ref: "#/$defs/epoch"}
+          n_components: {type: integer, minimum: 1, default: 10, description: "PCs per dataset before CCA, and canonical correlations reported (P1 10; Fig. 4, 5, 7, Table 3)"}
+          epoch_ms: {$ref: "#/$defs/epoch", description: "[start, stop] around the alignment event (ms); null = the whole window"}
       dsa:
         type: object
         additionalProperties: false
         properties:
-          n_delays: {type: integer, minimum: 1, default: 5}
-          delay_interval: {type: integer, minimum: 1, default: 2}
-          rank: {type: integer, minimum: 1, default: 10}
-          score_method: {type: string, enum: [angular, euclidean], default: angular}
+          n_delays: {type: integer, minimum: 1, default: 5, description: "delays of the delay embedding (P1 Table 4 DSA: 5)"}
+          delay_interval: {type: integer, minimum: 1, default: 2, description: "time bins between successive delays (2)"}
+          rank: {type: integer, minimum: 1, default: 10, description: "rank of the DMD operator (10)"}
+          score_method: {type: string, enum: [angular, euclidean], default: angular, description: "Procrustes distance over vector fields: angular (the authors' numbers) or euclidean"}
           seed: {type: integer, minimum: 0, default: 0, description: seed of the alignment's random starts}
-          epoch_ms: {$ref: "#/$defs/epoch"}
+          epoch_ms: {$ref: "#/$defs/epoch", description: "[start, stop] around the alignment event (ms); null = the whole window"}
       bootstrap:
         type: object
         additionalProperties: false
         properties:
-          n_boot: {type: integer, minimum: 100, default: 10000, description: bootstrap resamples (P1 10 000)}
-          confidence_level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95}
-          seed: {type: integer, minimum: 0, default: 0}
-  robot:
-    type: object
-    additionalProperties: false
-    description: P3 robot lift with a shifting centre of mass (§2.6, §3.4)
-    properties:
-      seed: {type: integer, minimum: 0, description: seeds priors, model and block placements}
-      env:
-        type: object
-        additionalProperties: false
-        description: FetchPickAndPlace with an elongated block whose centre of mass moves
-        properties:
-          block_half_size_m: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3, description: "half-extents (x long axis, y grasp axis, z)"}
-          block_mass_kg: {type: number, exclusiveMinimum: 0}
-          torsional_friction: {type: number, minimum: 0, description: torsional friction (m) of the block's contacts}
-          com_pre_m: {type: number, description: centre-of-mass offset along x before the switch}
-          com_post_m: {type: number, description: centre-of-mass offset along x after the switch}
-          obj_range_m: {type: number, minimum: 0, maximum: 0.15, description: random block placement range}
-          start_offset_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: gripper start relative to the block}
-          lift_height_m: {type: number, exclusiveMinimum: 0}
-          success_height_m: {type: number, exclusiveMinimum: 0, description: height that counts as lifted}
-          episode_steps: {type: integer, minimum: 1, description: steps per trial}
-      priors:
-        type: object
-        additionalProperties: false
-        description: the two stochastic prior policies (centred / off-centre)
-        properties:
-          method: {type: string, enum: [behaviour_cloning, ddpg_her], description: "how the priors are trained: behaviour_cloning (SPEC decision, default and tiny profiles) or ddpg_her (the paper's DDPG + HER, stable-baselines3; settings in ddpg_her)"}
-          n_demo_episodes: {type: integer, minimum: 1}
-          demo_noise_std: {type: number, minimum: 0}
-          foreign_fraction: {type: number, minimum: 0, maximum: 1, description: demonstrations starting from the other prior's grasp}
-          bc_steps: {type: integer, minimum: 1}
-          bc_batch_size: {type: integer, minimum: 1}
-          bc_lr: {type: number, exclusiveMinimum: 0}
-          hidden: {type: integer, minimum: 1}
-          n_eval_episodes: {type: integer, minimum: 1}
-          ddpg_her:
-            type: object
-            additionalProperties: false
-            default: {}
-            description: >
-              DDPG + HER (method ddpg_her, stable-baselines3 DDPG and HerReplayBuffer) on the lift
-              as a goal task: reach the block lifted straight up with no roll. Defaults are the
-              paper profile's: OpenAI baselines' HER defaults (the paper's "defaults"), gamma from
-              the SB3 zoo's Fetch settings.
-            properties:
-              total_timesteps: {type: integer, minimum: 1, default: 1000000, description: environment steps per prior (pick-and-place needs about 1e6)}
-              learning_starts: {type: integer, minimum: 1, default: 1000, description: "random-action steps before the first update (>= episode_steps)"}
-              learning_rate: {type: number, exclusiveMinimum: 0, default: 1.0e-3, description: Adam step size of actor and critic (baselines 1e-3)}
-              buffer_size: {type: integer, minimum: 1, default: 1000000, description: replay capacity in transitions (baselines 1e6)}
-              batch_size: {type: integer, minimum: 1, default: 256, description: transitions per update (baselines 256)}
-              gamma: {type: number, minimum: 0, maximum: 1, default: 0.95, description: discount (SB3 zoo Fetch + HER 0.95)}
-              tau: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.05, description: soft target update (baselines polyak 0.95)}
-              train_freq_episodes: {type: integer, minimum: 1, default: 2, description: episodes between updates (baselines 2 rollouts per cycle)}
-              gradient_steps: {type: integer, minimum: 1, default: 40, description: gradient steps per update (baselines n_batches 40)}
-              n_sampled_goal: {type: integer, minimum: 1, default: 4, description: relabelled goals per transition (baselines replay_k 4)}
-              goal_selection_strategy: {type: string, enum: [future, final, episode], default: future, description: where HER takes its goals from (baselines future)}
-              action_noise_std: {type: number, exclusiveMinimum: 0, default: 0.2, description: "sd of the Gaussian exploration noise (baselines noise_eps 0.2); also the prior's std under MPC"}
-              net_arch: {type: array, items: {type: integer, minimum: 1}, minItems: 1, default: [256, 256, 256], description: hidden widths of actor and critic (baselines 3 x 256)}
-              distance_threshold_m: {type: number, exclusiveMinimum: 0, default: 0.05, description: goal position tolerance (FetchPickAndPlace 0.05 m)}
-              roll_tolerance_deg: {type: number, exclusiveMinimum: 0, default: 5.0, description: goal roll tolerance (the subjects' error cue 5 deg)}
-              norm_episodes: {type: integer, minimum: 1, default: 10, description: random-action episodes whose states standardise the networks' input}
-      model:
-        type: object
-        additionalProperties: false
-        description: dynamics model (paper MLP 3 x 256, Adam 1e-3, batch 256, replay 1e6)
-        properties:
-          hidden: {type: integer, minimum: 1}
-          n_layers: {type: integer, minimum: 1}
-          lr: {type: number, exclusiveMinimum: 0}
-          batch_size: {type: integer, minimum: 1}
-          buffer_capacity: {type: integer, minimum: 1}
-      mpc:
-        type: object
-        additionalProperties: false
-        description: zeroth-order random-shooting MPC (paper 500 rollouts of 15 steps)
-        properties:
-          n_candidates: {type: integer, minimum: 1}
-          horizon: {type: integer, minimum: 1}
-          lift_weight: {type: number, minimum: 0, description: "rad per m of height shortfall added to sum |roll| (0 = paper's cost)"}
-      adaptation:
-        type: object
-        additionalProperties: false
-        description: the switch experiment
-        properties:
-          n_warmup_trials: {type: integer, minimum: 1}
-          n_pre_trials: {type: integer, minimum: 1}
-          n_post_trials: {type: integer, minimum: 1}
-          updates_per_trial: {type: integer, minimum: 1}
-          arms: {type: array, items: {type: string, enum: [none, mse, dtdm]}, minItems: 1}
-          replay: {type: string, enum: [since_switch, all]}
-          reset_optimizer: {type: boolean}
-          reference_trials: {type: integer, minimum: 1}
-          adapt_window: {type: integer, minimum: 1}
-          adapt_tolerance: {type: number, minimum: 0}
-  lift_filter:
-    type: object
-    additionalProperties: false
-    description: Butterworth low-pass of the lift kinematics (P3 §2.4)
-    properties:
-      rate_hz: {type: number, exclusiveMinimum: 0, default: 150.0, description: sampling rate of the kinematics (Hz)}
-      order: {type: integer, minimum: 1, default: 4}
-      cutoff_hz: {type: number, exclusiveMinimum: 0, default: 5.0}
+          n_boot: {type: integer, minimum: 100, default: 10000, description: "session-level bootstrap resamples (P1 10 000; Tables 3, 4)"}
+          confidence_level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95, description: "level of the percentile confidence intervals (P1 0.95)"}
+          seed: {type: integer, minimum: 0, default: 0, description: seeds the bootstrap resampling}
   figures:
     type: object
     additionalProperties: false
+    description: figures of the recorded sessions (results/neural/figures)
     properties:
       pca_trajectories:
         type: object
         additionalProperties: false
+        description: PCA trajectories of each recorded session's condition averages
         properties:
-          n_components: {type: integer, minimum: 2, default: 2}
-  dtdm:
-    type: object
-    additionalProperties: false
-    description: >
-      P3 (Mitchell et al. 2021): lift states, Weibull/DTDM errors, FIR-beta deviations and their
-      relation. The lift kinematics filter is lift_filter.
-    properties:
-      grasp: {type: string, default: unconstrained, description: grasp type analysed (lift table column grasp)}
-      lift:
-        type: object
-        additionalProperties: false
-        description: lift onset and state per trial (P3 §2.4)
-        properties:
-          threshold_mm: {type: number, default: 1.0, description: height that counts as lifted (mm)}
-          min_samples: {type: integer, minimum: 1, default: 20, description: samples the height must stay above the threshold}
-          window_s: {type: number, exclusiveMinimum: 0, default: 0.25, description: "state = max |roll| within this window after lift onset (s)"}
-          error_deg: {type: number, minimum: 0, default: 5.0, description: a trial is an error when its state exceeds this (deg)}
-      block_trials: {type: integer, minimum: 2, default: 20, description: trials per block (two centre-of-mass rotations)}
-      conditions:
-        type: object
-        description: "condition name (as in the beta table) -> {group: pre|rot|post, trials: [first, last] trial_in_block}"
-        minProperties: 2
-        additionalProperties:
-          type: object
-          additionalProperties: false
-          required: [group, trials]
-          properties:
-            group: {type: string, enum: [pre, rot, post]}
-            trials:
-              type: array
-              items: {type: integer, minimum: 1}
-              minItems: 2
-              maxItems: 2
-      min_trials:
-        type: object
-        additionalProperties: false
-        description: valid trials a subject needs to enter the per-subject analyses (others are logged and counted)
-        properties:
-          prepost: {type: integer, minimum: 2, default: 3, description: valid pre/post trials}
-          rot: {type: integer, minimum: 1, default: 2, description: valid rotation trials}
-      state_histogram_bins: {type: integer, minimum: 2, default: 30, description: bins of the state histograms (Fig 4)}
-      distance_histogram_bins: {type: integer, minimum: 2, default: 40, description: bins of the distance histograms (Fig 5, 7)}
-      anderson_darling:
-        type: object
-        additionalProperties: false
-        properties:
-          n_resamples: {type: integer, minimum: 9, default: 999, description: permutations of the k-sample Anderson-Darling p-values}
-          n_repeats: {type: integer, minimum: 1, default: 1000, description: bootstrap resamples of pre/post to the rotation sample size}
-      weibull_gof:
-        type: object
-        additionalProperties: false
-        properties:
-          n_mc_samples: {type: integer, minimum: 9, default: 999, description: Monte-Carlo samples of the Weibull Anderson-Darling goodness of fit}
-      max_test_samples: {type: integer, minimum: 10, default: 500, description: "distances per set (drawn without replacement) in the goodness-of-fit and error-vs-ideal tests; the fits use all"}
-      cvar_alpha: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.1, description: CVaR tail probability (fraction of largest distances)}
-      seed: {type: integer, minimum: 0, default: 0, description: seeds every resampling of the P3 stage}
-      betas_source: {type: string, enum: [table, nifti], default: table, description: "where the P3 betas come from: the tidy table (data.betas or built-in) or beta images (dtdm.nifti)"}
-      nifti:
-        type: object
-        additionalProperties: false
-        description: SPM-style beta images and a label atlas, local files; all null = the built-in images
-        properties:
-          manifest: {type: [string, "null"], default: null, description: "TSV/CSV subject, run, condition, fir_bin, image[, volume]; image paths relative to its folder"}
-          atlas: {type: [string, "null"], default: null, description: integer label NIfTI (0 = background)}
-          labels: {type: [string, "null"], default: null, description: "TSV/CSV index, name: the ROI label of each atlas index"}
-      betas:
-        type: object
-        additionalProperties: false
-        description: FIR betas (P3 §2.5, §3.3)
-        properties:
-          n_fir_bins: {type: integer, minimum: 2, default: 17, description: FIR bins the betas must have}
-          fir_bin_s: {type: number, exclusiveMinimum: 0, default: 0.4, description: FIR bin width (s)}
-          pre_lift_onset_bin: {type: integer, minimum: 0, default: 0, description: bin of the pre-lift event (window start)}
-          lift_onset_bin: {type: integer, minimum: 1, default: 3, description: bin at whose start lift onset falls}
-          pre_lift_bins:
-            type: array
-            items: {type: integer, minimum: 0}
-            minItems: 1
-            default: [0, 1]
-            description: bins before lift onset (t-test)
-          hrf:
-            type: array
-            items: {type: number}
-            minItems: 1
-            maxItems: 7
-            default: [6, 16, 1, 1, 6, 0, 32]
-            description: SPM canonical HRF parameters (delays, dispersions, ratio, onset, length)
-          hrf_microtime: {type: integer, minimum: 1, default: 16, description: SPM microtime resolution}
-          lift_threshold: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.5, description: "lift bins: P(lift | bin) above this"}
-          n_features: {type: integer, minimum: 1, default: 10, description: treelet features K}
-          pca_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: fraction of variance whose PC count Fig 2 reports}
-          sensorimotor_structures:
-            type: array
-            items: {type: string}
-            minItems: 1
-            description: "atlas structures of the sensorimotor set; ROI labels read '<structure> L' / '<structure> R'"
-      relations:
-        type: object
-        additionalProperties: false
-        description: RANSAC lines of the errors against the mean beta deviation (Fig 7)
-        properties:
-          ransac_seed: {type: integer, minimum: 0, default: 0}
-          max_trials: {type: integer, minimum: 1, default: 1000, description: random minimal subsets RANSAC tries}
-          residual_threshold: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "largest inlier residual; null = the median absolute deviation of y"}
-      figures:
-        type: object
-        additionalProperties: false
-        properties:
-          fig6:
-            type: object
-            additionalProperties: false
-            properties:
-              bins: {type: array, items: {type: integer, minimum: 0}, minItems: 1, default: [0, 15], description: FIR bins of the Weibull panels}
-          fig7:
-            type: object
-            additionalProperties: false
-            properties:
-              subjects:
-                type: [array, "null"]
-                items: {type: string}
-                minItems: 2
-                maxItems: 2
-                default: null
-                description: two subjects shown; null = those nearest the 25th and 75th percentiles of the DTDM error
+          n_components: {type: integer, minimum: 2, default: 2, description: leading PCs drawn}
   p1:
     type: object
     additionalProperties: false
@@ -562,14 +347,14 @@ properties:
         description: E/I RNN, task net and arm (P1 §2.1, Table 1)
         properties:
           n_units: {type: integer, minimum: 10, default: 100, description: RNN units N (80 % E)}
-          frac_exc: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.8}
+          frac_exc: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.8, description: "fraction of excitatory units (P1 0.8)"}
           tau_s: {type: number, exclusiveMinimum: 0, default: 0.05, description: unit time constant (s)}
           dt_s: {type: number, exclusiveMinimum: 0, default: 0.01, description: Euler step of RNN and arm (s)}
           sigma_rec: {type: number, minimum: 0, default: 0.15, description: recurrent noise sd in training}
-          noise_scaling: {type: string, enum: [song, authors], default: song, description: "sqrt(2/alpha) (paper) or sqrt(2 alpha) (authors' code)"}
-          feedback_noise: {type: number, minimum: 0, default: 0.1, description: feedback noise sd in training}
+          noise_scaling: {type: string, enum: [song, authors], default: authors, description: "recurrent-noise scaling: song, sqrt(2/alpha) (paper text), or authors, sqrt(2 alpha) (authors' code)"}
+          feedback_noise: {type: number, minimum: 0, default: 0.01, description: "feedback noise sd in training (paper 0.10, authors' code 0.01)"}
           spectral_radius: {type: number, exclusiveMinimum: 0, default: 1.5, description: radius W_rec is rescaled to at init}
-          b_out_init: {type: number, default: 0.6, description: initial readout bias}
+          b_out_init: {type: number, default: -5.0, description: "initial readout bias (paper 0.6; -5 is MotorNet's policy default)"}
           h0_std: {type: number, minimum: 0, default: 0.1, description: sd of the initial state in training}
           enforce_dale: {type: boolean, default: true, description: "project onto Dale's law after every step (false: at init only, as the authors' code)"}
           task_hidden: {type: integer, minimum: 1, default: 64, description: task-net hidden units}
@@ -581,8 +366,8 @@ properties:
         properties:
           speeds_m_s: {$ref: "#/$defs/positive_list", default: [0.25, 0.4, 0.5], description: motor-vigor levels (mean reach speed)}
           distance_range_m: {$ref: "#/$defs/range", default: [0.05, 0.35], description: start-target distances kept (m)}
-          shoulder_range_deg: {$ref: "#/$defs/range", default: [10.0, 120.0]}
-          elbow_range_deg: {$ref: "#/$defs/range", default: [20.0, 140.0]}
+          shoulder_range_deg: {$ref: "#/$defs/range", default: [10.0, 120.0], description: "[min, max] shoulder angle of the joint-space grid (deg; authors' code)"}
+          elbow_range_deg: {$ref: "#/$defs/range", default: [20.0, 140.0], description: "[min, max] elbow angle of the joint-space grid (deg; authors' code)"}
           densities:
             type: object
             description: "SR model name suffix -> joint-grid step (deg); must include dense"
@@ -596,28 +381,28 @@ properties:
               target_on_s: {$ref: "#/$defs/range", default: [0.1, 0.3], description: target onset range (s)}
               delay_s: {$ref: "#/$defs/range", default: [0.3, 0.6], description: target-to-GO delay range (s)}
               hold_s: {type: number, minimum: 0, default: 0.1, description: hold after the last reach (s)}
-          co_single: {$ref: "#/$defs/co_layout"}
-          co_multi: {$ref: "#/$defs/co_layout"}
+          co_single: {$ref: "#/$defs/co_layout", description: "CO Single: one centre, one radius"}
+          co_multi: {$ref: "#/$defs/co_layout", description: "CO Multi: 4 centres x 3 distances (P1 §2.2)"}
           rtt:
             type: object
             additionalProperties: false
             properties:
-              n_targets: {type: integer, minimum: 1, default: 3}
-              distance_range_m: {$ref: "#/$defs/range", default: [0.05, 0.15]}
-              speed_m_s: {type: number, exclusiveMinimum: 0, default: 0.4}
+              n_targets: {type: integer, minimum: 1, default: 3, description: "targets per training trial (P1 3)"}
+              distance_range_m: {$ref: "#/$defs/range", default: [0.05, 0.15], description: "[min, max] distance between consecutive targets (m; P1 0.05-0.15)"}
+              speed_m_s: {type: number, exclusiveMinimum: 0, default: 0.4, description: "mean reach speed (m/s)"}
               gap_s: {type: number, minimum: 0, default: 0.0, description: pause between reaches (s)}
-          dr_single: {$ref: "#/$defs/dr_layout"}
-          dr_multi: {$ref: "#/$defs/dr_layout"}
+          dr_single: {$ref: "#/$defs/dr_layout", description: "DR Single: one configuration"}
+          dr_multi: {$ref: "#/$defs/dr_layout", description: "DR Multi: 16 task configurations (P1 §2.2)"}
       training:
         type: object
         additionalProperties: false
         description: Adam with gradient clipping and the composite loss (P1 §2.2.4, Table 2)
         properties:
-          lr: {type: number, exclusiveMinimum: 0, default: 1.0e-4}
-          grad_clip: {type: number, exclusiveMinimum: 0, default: 1.0}
+          lr: {type: number, exclusiveMinimum: 0, default: 1.0e-3, description: "Adam step size (paper 1e-4)"}
+          grad_clip: {type: number, exclusiveMinimum: 0, default: 1.0, description: "gradient-norm clip (paper 1.0)"}
           checkpoint_every: {type: integer, minimum: 1, default: 25, description: batches between checkpoints (resume after interruption)}
-          position_window: {type: string, enum: [after_movement, after_go], default: after_movement}
-          muscle_loss: {type: string, enum: [l2, l1_newton], default: l2}
+          position_window: {type: string, enum: [after_movement, after_go], default: after_movement, description: "window of the position loss: the hold after each reach (authors' code) or from GO on (paper text)"}
+          muscle_loss: {type: string, enum: [l2, l1_newton], default: l2, description: "muscle loss: l2, f^2 + df^2 of the normalised forces (paper text), or l1_newton, the mean force in N (authors' code)"}
           weights:
             type: object
             additionalProperties: false
@@ -638,47 +423,50 @@ properties:
               rtt: {$ref: "#/$defs/training_block"}
               dr_single: {$ref: "#/$defs/training_block"}
               dr_multi: {$ref: "#/$defs/training_block"}
-      use_pretrained: {type: boolean, default: false, description: "start the models of `pretrained` from their checkpoints (false: train them here)"}
+      use_pretrained: {type: boolean, default: true, description: "start the models of `pretrained` from their checkpoints (false: train them here)"}
       pretrained:
         type: object
         description: model name -> checkpoint it starts from (trained by this workflow at a larger scale)
         additionalProperties: {type: string}
-        default: {}
+        default:
+          sr_dense: workflow/checkpoints/p1/sr_dense.pt
+          sr_moderate: workflow/checkpoints/p1/sr_moderate.pt
+          sr_sparse: workflow/checkpoints/p1/sr_sparse.pt
       pretrained_batches: {type: integer, minimum: 0, default: 0, description: batches trained on top of a pretrained checkpoint}
       sizes: {type: array, items: {type: integer, minimum: 10}, minItems: 1, default: [50, 100, 200], description: model sizes of Fig 5}
-      n_seeds: {type: integer, minimum: 2, default: 10, description: fine-tuning seeds per RTT row (Table 4)}
+      n_seeds: {type: integer, minimum: 2, default: 2, description: "fine-tuning seeds per RTT row (Table 4; paper 10)"}
       evaluation:
         type: object
         additionalProperties: false
         description: noise-free test rollouts
         properties:
-          n_random: {type: integer, minimum: 1, default: 200, description: held-out random reaches}
-          cartesian_spacing_m: {type: number, exclusiveMinimum: 0, default: 0.1}
+          n_random: {type: integer, minimum: 1, default: 200, description: "held-out random start-target pairs (Fig. 3)"}
+          cartesian_spacing_m: {type: number, exclusiveMinimum: 0, default: 0.1, description: "spacing of the Cartesian test grid (m; Fig. 3)"}
           timing:
             type: object
             additionalProperties: false
             properties:
-              target_on_s: {$ref: "#/$defs/range", default: [1.0, 1.0]}
-              delay_s: {$ref: "#/$defs/range", default: [0.45, 0.45]}
-              hold_s: {type: number, minimum: 0, default: 0.3}
+              target_on_s: {$ref: "#/$defs/range", default: [1.0, 1.0], description: "[min, max] target onset of the test trials (s)"}
+              delay_s: {$ref: "#/$defs/range", default: [0.45, 0.45], description: "[min, max] target-to-GO delay of the test trials (s)"}
+              hold_s: {type: number, minimum: 0, default: 0.3, description: "hold after the last reach (s)"}
           windows_s:
             type: object
             additionalProperties: false
             properties:
-              co: {$ref: "#/$defs/range", default: [-0.5, 0.5]}
-              dr: {$ref: "#/$defs/range", default: [-1.3, 1.0]}
-          step_s: {type: number, exclusiveMinimum: 0, default: 0.01}
-          onset_threshold: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1}
-          rtt_sequences: {type: integer, minimum: 2, default: 16}
+              co: {$ref: "#/$defs/range", default: [-0.5, 0.5], description: "activity window around movement onset of the CO tests (s; as preprocess.co, Fig. 4)"}
+              dr: {$ref: "#/$defs/range", default: [-1.3, 1.0], description: "activity window around the first movement onset of the DR tests (s; as preprocess.dr, Fig. 7)"}
+          step_s: {type: number, exclusiveMinimum: 0, default: 0.01, description: "bin width of the saved model activity (s; the recordings' 10 ms)"}
+          onset_threshold: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.1, description: "movement onset: hand speed above this fraction of its peak"}
+          rtt_sequences: {type: integer, minimum: 2, default: 16, description: "RTT test sequences (Fig. 6)"}
           dr_conditions:
             type: object
             additionalProperties: false
             properties:
-              centre_joint_deg: {type: array, items: {type: number}, minItems: 2, maxItems: 2, default: [38.0, 113.3]}
-              radius_m: {type: number, exclusiveMinimum: 0, default: 0.08}
-              n_directions: {type: integer, minimum: 2, default: 8}
-              separations_deg: {type: array, items: {type: number}, minItems: 1, default: [90.0, -90.0]}
-              reach_s: {type: number, exclusiveMinimum: 0, default: 0.3}
+              centre_joint_deg: {type: array, items: {type: number}, minItems: 2, maxItems: 2, default: [38.0, 113.3], description: "ring centre as [shoulder, elbow] joint angles (deg)"}
+              radius_m: {type: number, exclusiveMinimum: 0, default: 0.08, description: "ring radius (m)"}
+              n_directions: {type: integer, minimum: 2, default: 8, description: "first-reach directions"}
+              separations_deg: {type: array, items: {type: number}, minItems: 1, default: [90.0, -90.0], description: "angle of the second reach relative to the first (deg)"}
+              reach_s: {type: number, exclusiveMinimum: 0, default: 0.3, description: "duration of each reach (s)"}
   musim:
     type: object
     additionalProperties: false
@@ -708,16 +496,16 @@ properties:
             minProperties: 1
             description: observation channels switched on (true) or off (P2 §3.6)
             properties:
-              muscle_activation: {type: boolean}
-              muscle_length: {type: boolean}
-              muscle_velocity: {type: boolean}
-              joint_angle: {type: boolean}
-              joint_velocity: {type: boolean}
-              hand_position: {type: boolean}
-              hand_velocity: {type: boolean}
-              target_position: {type: boolean}
-              target_velocity: {type: boolean}
-              hand_target_difference: {type: boolean}
+              muscle_activation: {type: boolean, description: "observe the muscles' activations"}
+              muscle_length: {type: boolean, description: "observe the muscles' lengths"}
+              muscle_velocity: {type: boolean, description: "observe the muscles' velocities"}
+              joint_angle: {type: boolean, description: "observe the joint angles"}
+              joint_velocity: {type: boolean, description: "observe the joint velocities"}
+              hand_position: {type: boolean, description: "observe the hand position"}
+              hand_velocity: {type: boolean, description: "observe the hand velocity"}
+              target_position: {type: boolean, description: "observe the target position"}
+              target_velocity: {type: boolean, description: "observe the target velocity"}
+              hand_target_difference: {type: boolean, description: "observe hand minus target position"}
               task: {type: boolean, description: the condition's speed (Hz) as the task scalar}
       task:
         type: object
@@ -744,16 +532,16 @@ properties:
         properties:
           n_rounds: {type: integer, minimum: 1, description: rounds of one episode per env then updates_per_round updates}
           n_envs: {type: integer, minimum: 1, description: environment copies stepped in lockstep}
-          updates_per_round: {type: integer, minimum: 1}
+          updates_per_round: {type: integer, minimum: 1, description: "gradient updates after each round's episodes"}
           batch_episodes: {type: integer, minimum: 1, description: whole episodes per update}
           buffer_episodes: {type: integer, minimum: 1, description: replay capacity in episodes (>= batch_episodes)}
           gamma: {type: number, minimum: 0, maximum: 1, description: discount (paper 0.99)}
           tau: {type: number, exclusiveMinimum: 0, maximum: 1, description: Polyak rate of the target critics (reference code 0.005)}
-          lr: {type: number, exclusiveMinimum: 0, description: Adam step size of critic, policy and temperature}
+          lr: {type: number, exclusiveMinimum: 0, description: "Adam step size of critic, policy and temperature"}
           init_temperature: {type: number, exclusiveMinimum: 0, description: initial SAC temperature alpha}
           critic: {type: string, enum: [rnn, feedforward], description: "twin critic kind: rnn (paper, two RNN layers) or feedforward (reference code)"}
           n_ff: {type: integer, minimum: 1, default: 256, description: policy feed-forward width (paper 256)}
-          n_rnn: {type: integer, minimum: 1, default: 256, description: policy RNN width, the model of motor cortex (paper 256)}
+          n_rnn: {type: integer, minimum: 1, default: 256, description: "policy RNN width, the model of motor cortex (paper 256)"}
           critic_hidden: {type: integer, minimum: 1, default: 256, description: critic width (paper 256)}
           critic_input: {type: string, enum: [observation, state], default: observation, description: "what the critics read beside the action: the policy's (delayed) observation (reference code) or the present, undelayed state"}
           delay_ramp_start: {type: [integer, "null"], minimum: 0, default: null, description: "curriculum: the training envs run without delay before this round, then gain one control step of delay every delay_ramp_rounds rounds up to musim.env.delay_ms; null: the full delay from the start"}
@@ -786,10 +574,13 @@ properties:
         description: ηµSim's constrained units (P2 §3.13)
         properties:
           n_units: {type: [integer, "null"], minimum: 1, default: null, description: "the first n recorded neurons follow the first n RNN units (null: all); each neuron is scaled to [0, 1] over the training speeds"}
-      use_pretrained: {type: boolean, default: false, description: "load the controllers listed in musim.pretrained (trained by this workflow with the same settings) instead of training them"}
+      use_pretrained: {type: boolean, default: true, description: "load the controllers listed in musim.pretrained (trained by this workflow with the same settings) instead of training them"}
       pretrained:
         type: object
-        default: {}
+        default:
+          musim: workflow/checkpoints/p2/musim.pt
+          nusim: workflow/checkpoints/p2/nusim.pt
+          musim_delay: workflow/checkpoints/p2/musim_delay.pt
         description: "controller name -> committed model file (workflow/checkpoints/p2/)"
         additionalProperties: {type: string, minLength: 1}
       openloop:
@@ -906,10 +697,232 @@ properties:
             properties:
               n_rounds: {type: integer, minimum: 1, description: rounds of one episode per env then updates_per_round updates}
               eval_every: {type: integer, minimum: 0, description: "rounds between deterministic evaluations and between the policy snapshots scored as further controllers (0: none)"}
-              n_envs: {type: integer, minimum: 1, description: environment copies stepped in lockstep}
-              updates_per_round: {type: integer, minimum: 1}
-              batch_episodes: {type: integer, minimum: 1, description: whole episodes per update}
-              buffer_episodes: {type: integer, minimum: 1, description: replay capacity in episodes (>= batch_episodes)}
-              seed: {type: integer, minimum: 0, description: initial weights and every random draw of the run (also the random µSim's weights)}
-              checkpoint_every: {type: integer, minimum: 1, description: rounds between resume checkpoints}
-              log_every: {type: integer, minimum: 1, description: rounds between progress lines in the log}
+              n_envs: {type: integer, minimum: 1, description: "optional, unset = musim.sac's: environment copies stepped in lockstep"}
+              updates_per_round: {type: integer, minimum: 1, description: "optional, unset = musim.sac's: gradient updates after each round's episodes"}
+              batch_episodes: {type: integer, minimum: 1, description: "optional, unset = musim.sac's: whole episodes per update"}
+              buffer_episodes: {type: integer, minimum: 1, description: "optional, unset = musim.sac's: replay capacity in episodes (>= batch_episodes)"}
+              seed: {type: integer, minimum: 0, description: "optional, unset = musim.sac's: initial weights and every random draw of the run (also the random µSim's weights)"}
+              checkpoint_every: {type: integer, minimum: 1, description: "optional, unset = musim.sac's: rounds between resume checkpoints"}
+              log_every: {type: integer, minimum: 1, description: "optional, unset = musim.sac's: rounds between progress lines in the log"}
+  dtdm:
+    type: object
+    additionalProperties: false
+    description: >
+      P3 (Mitchell et al. 2021): lift states, Weibull/DTDM errors, FIR-beta deviations and their
+      relation. The lift kinematics filter is lift_filter.
+    properties:
+      grasp: {type: string, default: unconstrained, description: grasp type analysed (lift table column grasp)}
+      lift:
+        type: object
+        additionalProperties: false
+        description: lift onset and state per trial (P3 §2.4)
+        properties:
+          threshold_mm: {type: number, default: 1.0, description: height that counts as lifted (mm)}
+          min_samples: {type: integer, minimum: 1, default: 20, description: samples the height must stay above the threshold}
+          window_s: {type: number, exclusiveMinimum: 0, default: 0.25, description: "state = max |roll| within this window after lift onset (s)"}
+          error_deg: {type: number, minimum: 0, default: 5.0, description: a trial is an error when its state exceeds this (deg)}
+      block_trials: {type: integer, minimum: 2, default: 20, description: trials per block (two centre-of-mass rotations)}
+      conditions:
+        type: object
+        description: "condition name (as in the beta table) -> {group: pre|rot|post, trials: [first, last] trial_in_block}"
+        minProperties: 2
+        additionalProperties:
+          type: object
+          additionalProperties: false
+          required: [group, trials]
+          properties:
+            group: {type: string, enum: [pre, rot, post], description: "the condition's group: pre- or post-rotation, or the rotation trial"}
+            trials:
+              type: array
+              items: {type: integer, minimum: 1}
+              minItems: 2
+              maxItems: 2
+              description: "[first, last] trial_in_block of the condition (P3: 2-4, 5-7, 8-10, 11, 12-14, 15-17, 18-20)"
+      min_trials:
+        type: object
+        additionalProperties: false
+        description: valid trials a subject needs to enter the per-subject analyses (others are logged and counted)
+        properties:
+          prepost: {type: integer, minimum: 2, default: 3, description: valid pre/post trials}
+          rot: {type: integer, minimum: 1, default: 2, description: valid rotation trials}
+      state_histogram_bins: {type: integer, minimum: 2, default: 30, description: bins of the state histograms (Fig 4)}
+      distance_histogram_bins: {type: integer, minimum: 2, default: 40, description: "bins of the distance histograms (Fig 5, 7)"}
+      anderson_darling:
+        type: object
+        additionalProperties: false
+        description: "k-sample Anderson-Darling tests of the state distributions, pre/post vs rot (P3 §3.1, Fig. 4)"
+        properties:
+          n_resamples: {type: integer, minimum: 9, default: 999, description: permutations of the k-sample Anderson-Darling p-values}
+          n_repeats: {type: integer, minimum: 1, default: 1000, description: bootstrap resamples of pre/post to the rotation sample size}
+      weibull_gof:
+        type: object
+        additionalProperties: false
+        description: "goodness of fit of the Weibull fits to the distances (P3 §3.1, Fig. 5)"
+        properties:
+          n_mc_samples: {type: integer, minimum: 9, default: 999, description: Monte-Carlo samples of the Weibull Anderson-Darling goodness of fit}
+      max_test_samples: {type: integer, minimum: 10, default: 500, description: "distances per set (drawn without replacement) in the goodness-of-fit and error-vs-ideal tests; the fits use all"}
+      cvar_alpha: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.1, description: CVaR tail probability (fraction of largest distances)}
+      seed: {type: integer, minimum: 0, default: 0, description: seeds every resampling of the P3 stage}
+      betas_source: {type: string, enum: [table, nifti], default: table, description: "where the P3 betas come from: the tidy table (data.betas or built-in) or beta images (dtdm.nifti)"}
+      nifti:
+        type: object
+        additionalProperties: false
+        description: SPM-style beta images and a label atlas, local files; all null = the built-in images
+        properties:
+          manifest: {type: [string, "null"], default: null, description: "TSV/CSV subject, run, condition, fir_bin, image[, volume]; image paths relative to its folder"}
+          atlas: {type: [string, "null"], default: null, description: integer label NIfTI (0 = background)}
+          labels: {type: [string, "null"], default: null, description: "TSV/CSV index, name: the ROI label of each atlas index"}
+      betas:
+        type: object
+        additionalProperties: false
+        description: FIR betas (P3 §2.5, §3.3)
+        properties:
+          n_fir_bins: {type: integer, minimum: 2, default: 17, description: FIR bins the betas must have}
+          fir_bin_s: {type: number, exclusiveMinimum: 0, default: 0.4, description: FIR bin width (s)}
+          pre_lift_onset_bin: {type: integer, minimum: 0, default: 0, description: bin of the pre-lift event (window start)}
+          lift_onset_bin: {type: integer, minimum: 1, default: 3, description: bin at whose start lift onset falls}
+          pre_lift_bins:
+            type: array
+            items: {type: integer, minimum: 0}
+            minItems: 1
+            default: [0, 1]
+            description: bins before lift onset (t-test)
+          hrf:
+            type: array
+            items: {type: number}
+            minItems: 1
+            maxItems: 7
+            default: [6, 16, 1, 1, 6, 0, 32]
+            description: SPM canonical HRF parameters (delays, dispersions, ratio, onset, length)
+          hrf_microtime: {type: integer, minimum: 1, default: 16, description: SPM microtime resolution}
+          lift_threshold: {type: number, minimum: 0, exclusiveMaximum: 1, default: 0.5, description: "lift bins: P(lift | bin) above this"}
+          n_features: {type: integer, minimum: 1, default: 10, description: treelet features K}
+          pca_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: fraction of variance whose PC count Fig 2 reports}
+          sensorimotor_structures:
+            type: array
+            items: {type: string}
+            minItems: 1
+            description: "atlas structures of the sensorimotor set; ROI labels read '<structure> L' / '<structure> R'"
+      relations:
+        type: object
+        additionalProperties: false
+        description: RANSAC lines of the errors against the mean beta deviation (Fig 7)
+        properties:
+          ransac_seed: {type: integer, minimum: 0, default: 0, description: "seeds the RANSAC line fits (Fig. 7)"}
+          max_trials: {type: integer, minimum: 1, default: 1000, description: random minimal subsets RANSAC tries}
+          residual_threshold: {type: [number, "null"], exclusiveMinimum: 0, default: null, description: "largest inlier residual; null = the median absolute deviation of y"}
+      figures:
+        type: object
+        additionalProperties: false
+        description: options of the P3 figures
+        properties:
+          fig6:
+            type: object
+            additionalProperties: false
+            properties:
+              bins: {type: array, items: {type: integer, minimum: 0}, minItems: 1, default: [0, 15], description: FIR bins of the Weibull panels}
+          fig7:
+            type: object
+            additionalProperties: false
+            properties:
+              subjects:
+                type: [array, "null"]
+                items: {type: string}
+                minItems: 2
+                maxItems: 2
+                default: null
+                description: two subjects shown; null = those nearest the 25th and 75th percentiles of the DTDM error
+  robot:
+    type: object
+    additionalProperties: false
+    description: P3 robot lift with a shifting centre of mass (§2.6, §3.4)
+    properties:
+      seed: {type: integer, minimum: 0, description: "seeds priors, model and block placements"}
+      env:
+        type: object
+        additionalProperties: false
+        description: FetchPickAndPlace with an elongated block whose centre of mass moves
+        properties:
+          block_half_size_m: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3, description: "half-extents (x long axis, y grasp axis, z)"}
+          block_mass_kg: {type: number, exclusiveMinimum: 0, description: "block mass (kg; FetchPickAndPlace 2)"}
+          torsional_friction: {type: number, minimum: 0, description: torsional friction (m) of the block's contacts}
+          com_pre_m: {type: number, description: centre-of-mass offset along x before the switch}
+          com_post_m: {type: number, description: centre-of-mass offset along x after the switch}
+          obj_range_m: {type: number, minimum: 0, maximum: 0.15, description: random block placement range}
+          start_offset_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: gripper start relative to the block}
+          lift_height_m: {type: number, exclusiveMinimum: 0, description: "height above rest the task asks for, the goal (m)"}
+          success_height_m: {type: number, exclusiveMinimum: 0, description: height that counts as lifted}
+          episode_steps: {type: integer, minimum: 1, description: steps per trial}
+      priors:
+        type: object
+        additionalProperties: false
+        description: the two stochastic prior policies (centred / off-centre)
+        properties:
+          method: {type: string, enum: [behaviour_cloning, ddpg_her], description: "how the priors are trained: behaviour_cloning (SPEC decision, default and tiny profiles) or ddpg_her (the paper's DDPG + HER, stable-baselines3; settings in ddpg_her)"}
+          n_demo_episodes: {type: integer, minimum: 1, description: "behaviour cloning: scripted demonstrations per prior"}
+          demo_noise_std: {type: number, minimum: 0, description: "sd of the Gaussian noise on every demonstration action"}
+          foreign_fraction: {type: number, minimum: 0, maximum: 1, description: demonstrations starting from the other prior's grasp}
+          bc_steps: {type: integer, minimum: 1, description: "behaviour cloning: Adam steps per prior"}
+          bc_batch_size: {type: integer, minimum: 1, description: "behaviour cloning: transitions per step"}
+          bc_lr: {type: number, exclusiveMinimum: 0, description: "behaviour cloning: Adam step size"}
+          hidden: {type: integer, minimum: 1, description: "width of the two hidden layers of each prior policy"}
+          n_eval_episodes: {type: integer, minimum: 1, description: "episodes of the lift-rate check of each prior"}
+          ddpg_her:
+            type: object
+            additionalProperties: false
+            default: {}
+            description: >
+              DDPG + HER (method ddpg_her, stable-baselines3 DDPG and HerReplayBuffer) on the lift
+              as a goal task: reach the block lifted straight up with no roll. Defaults are the
+              paper profile's: OpenAI baselines' HER defaults (the paper's "defaults"), gamma from
+              the SB3 zoo's Fetch settings.
+            properties:
+              total_timesteps: {type: integer, minimum: 1, default: 1000000, description: environment steps per prior (pick-and-place needs about 1e6)}
+              learning_starts: {type: integer, minimum: 1, default: 1000, description: "random-action steps before the first update (>= episode_steps)"}
+              learning_rate: {type: number, exclusiveMinimum: 0, default: 1.0e-3, description: Adam step size of actor and critic (baselines 1e-3)}
+              buffer_size: {type: integer, minimum: 1, default: 1000000, description: replay capacity in transitions (baselines 1e6)}
+              batch_size: {type: integer, minimum: 1, default: 256, description: transitions per update (baselines 256)}
+              gamma: {type: number, minimum: 0, maximum: 1, default: 0.95, description: discount (SB3 zoo Fetch + HER 0.95)}
+              tau: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.05, description: soft target update (baselines polyak 0.95)}
+              train_freq_episodes: {type: integer, minimum: 1, default: 2, description: episodes between updates (baselines 2 rollouts per cycle)}
+              gradient_steps: {type: integer, minimum: 1, default: 40, description: gradient steps per update (baselines n_batches 40)}
+              n_sampled_goal: {type: integer, minimum: 1, default: 4, description: relabelled goals per transition (baselines replay_k 4)}
+              goal_selection_strategy: {type: string, enum: [future, final, episode], default: future, description: where HER takes its goals from (baselines future)}
+              action_noise_std: {type: number, exclusiveMinimum: 0, default: 0.2, description: "sd of the Gaussian exploration noise (baselines noise_eps 0.2); also the prior's std under MPC"}
+              net_arch: {type: array, items: {type: integer, minimum: 1}, minItems: 1, default: [256, 256, 256], description: hidden widths of actor and critic (baselines 3 x 256)}
+              distance_threshold_m: {type: number, exclusiveMinimum: 0, default: 0.05, description: goal position tolerance (FetchPickAndPlace 0.05 m)}
+              roll_tolerance_deg: {type: number, exclusiveMinimum: 0, default: 5.0, description: goal roll tolerance (the subjects' error cue 5 deg)}
+              norm_episodes: {type: integer, minimum: 1, default: 10, description: random-action episodes whose states standardise the networks' input}
+      model:
+        type: object
+        additionalProperties: false
+        description: dynamics model (paper MLP 3 x 256, Adam 1e-3, batch 256, replay 1e6)
+        properties:
+          hidden: {type: integer, minimum: 1, description: "hidden width of the dynamics MLP (paper 256)"}
+          n_layers: {type: integer, minimum: 1, description: "hidden layers of the dynamics MLP (paper 3)"}
+          lr: {type: number, exclusiveMinimum: 0, description: "Adam step size of the dynamics model (paper 1e-3)"}
+          batch_size: {type: integer, minimum: 1, description: "transitions per update of the dynamics model (paper 256)"}
+          buffer_capacity: {type: integer, minimum: 1, description: "replay capacity in transitions (paper 1e6)"}
+      mpc:
+        type: object
+        additionalProperties: false
+        description: zeroth-order random-shooting MPC (paper 500 rollouts of 15 steps)
+        properties:
+          n_candidates: {type: integer, minimum: 1, description: "action sequences sampled from the priors per MPC step (paper 500)"}
+          horizon: {type: integer, minimum: 1, description: "steps of each sampled rollout (paper 15)"}
+          lift_weight: {type: number, minimum: 0, description: "rad per m of height shortfall added to sum |roll| (0 = paper's cost)"}
+      adaptation:
+        type: object
+        additionalProperties: false
+        description: the switch experiment
+        properties:
+          n_warmup_trials: {type: integer, minimum: 1, description: "trials driven by the priors alone before MPC, centred centre of mass"}
+          n_pre_trials: {type: integer, minimum: 1, description: "MPC trials before the switch (paper about 400 in all; Fig. 8)"}
+          n_post_trials: {type: integer, minimum: 1, description: "MPC trials per arm after the switch (Fig. 8)"}
+          updates_per_trial: {type: integer, minimum: 1, description: "Adam steps of the dynamics model after each trial"}
+          arms: {type: array, items: {type: string, enum: [none, mse, dtdm]}, minItems: 1, description: "arms run after the switch: none (model frozen), mse (paper eq. 8), dtdm (paper eq. 7)"}
+          replay: {type: string, enum: [since_switch, all], description: "transitions the post-switch updates sample: since_switch or all"}
+          reset_optimizer: {type: boolean, description: "start each updating arm with a fresh Adam instead of the pre-switch moments"}
+          reference_trials: {type: integer, minimum: 1, description: "last pre-switch trials that define W_i and the pre-switch error level"}
+          adapt_window: {type: integer, minimum: 1, description: "trials over which the median error decides trials-to-adapt"}
+          adapt_tolerance: {type: number, minimum: 0, description: "trials-to-adapt: the median error must fall to the pre-switch level x (1 + this)"}
