@@ -11,9 +11,10 @@ from tests.p2.test_p2_musim_steps import ENV, SAC, SPEEDS, TASK, _recordings
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact
 from motorloop.models.musim_controller import MuSimPolicy, ablated_policy
-from motorloop.steps._musim import recorded_env
+from motorloop.musim.ablation import ablation_plan
+from motorloop.musim.environments import recorded_env
 from motorloop.steps.musim import simulate_musim, train_musim
-from motorloop.steps.musim_ablation import _ablation_plan, ablate_musim, plot_musim_fig4
+from motorloop.steps.musim_ablation import ablate_musim, plot_musim_fig4
 
 # every channel on, so that each feedback group has something to remove
 CHANNELS = {c: True for c in ("muscle_activation", "muscle_length", "muscle_velocity",
@@ -94,7 +95,7 @@ def env(tmp_path_factory):
 
 
 def test_each_ablation_removes_exactly_the_slots_of_its_channels(env):
-    plan = _ablation_plan(REMOVED, env.obs_slices)
+    plan = ablation_plan(REMOVED, env.obs_slices)
     assert list(plan) == ["intact", *REMOVED]
 
     def slots(channels):
@@ -129,7 +130,7 @@ def test_each_ablation_removes_exactly_the_slots_of_its_channels(env):
 def test_an_ablation_of_a_channel_the_env_lacks_names_its_config_key(env, removed, key, message):
     slices = {c: s for c, s in env.obs_slices.items() if c != "target_velocity"}
     with pytest.raises(InputError, match=f"^config: {key}: {message}"):
-        _ablation_plan(removed, slices)
+        ablation_plan(removed, slices)
 
 
 @pytest.fixture(scope="module")

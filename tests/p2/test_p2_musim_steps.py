@@ -182,7 +182,7 @@ def test_a_killed_training_rerun_with_more_rounds_continues_from_its_checkpoint(
 # --- ηµSim and committed controllers -------------------------------------------------------------
 
 def test_nusim_targets_scale_each_neuron_to_0_1_over_the_training_speeds(tmp_path):
-    from motorloop.steps.musim import nusim_targets
+    from motorloop.musim.nusim import nusim_targets
 
     rates = xr.DataArray(np.arange(3 * 4 * 2, dtype=float).reshape(3, 4, 2),
                          dims=("condition", "time", "unit"))

@@ -9,12 +9,20 @@ from snakemake.iocontainers import Namedlist
 
 from motorloop.errors import InputError
 from motorloop.io.artifacts import write_artifact
+from motorloop.musim.delay import delay_table
+from motorloop.musim.nusim import nusim_fit_table
 from motorloop.steps._common import attrs_for
-from motorloop.steps.musim_variants import (analyse_delay, compare_nusim, delay_table,
-                                            nusim_fit_table, per_neuron_r2)
+from motorloop.steps.musim_variants import analyse_delay, compare_nusim
+from motorloop.validation import r2_per_column
 
 NEURAL = ("condition", "time", "unit")
 SPLITS = ["train", "interpolated", "train", "extrapolated"]
+
+
+def _per_neuron_r2(prediction, recorded):
+    """The R² of each neuron as the ηµSim table takes it: over all (condition, time) samples."""
+    return r2_per_column(recorded.reshape(-1, recorded.shape[-1]),
+                         prediction.reshape(-1, prediction.shape[-1]))[0]
 
 
 def test_per_neuron_r2_is_sklearns_r2_score_per_output():
@@ -22,11 +30,11 @@ def test_per_neuron_r2_is_sklearns_r2_score_per_output():
     recorded = rng.normal(size=(3, 20, 4))
     prediction = recorded + rng.normal(scale=0.5, size=recorded.shape)
     np.testing.assert_allclose(
-        per_neuron_r2(prediction, recorded),
+        _per_neuron_r2(prediction, recorded),
         r2_score(recorded.reshape(-1, 4), prediction.reshape(-1, 4), multioutput="raw_values"))
     flat = recorded.copy()
     flat[..., 2] = 1.0
-    assert np.isnan(per_neuron_r2(prediction, flat)[2])
+    assert np.isnan(_per_neuron_r2(prediction, flat)[2])
 
 
 def test_nusim_fit_table_scores_a_perfect_prediction_1_and_a_scaled_rotated_one_disparity_0():
@@ -40,12 +48,12 @@ def test_nusim_fit_table_scores_a_perfect_prediction_1_and_a_scaled_rotated_one_
     assert set(table.split) == {"seen", "unseen", "overall"}
     for split in ("seen", "unseen", "overall"):
         assert score["r2_mean", "perfect", split, ""] == pytest.approx(1.0)
-        assert score["procrustes_disparity", "perfect", split, ""] == pytest.approx(0.0, abs=1e-12)
+        assert score["procrustes_disparity_pooled", "perfect", split, ""] == pytest.approx(0.0, abs=1e-12)
         # Procrustes forgives scaling, rotation and shift; R² does not
-        assert score["procrustes_disparity", "rotated", split, ""] == pytest.approx(0.0, abs=1e-12)
+        assert score["procrustes_disparity_pooled", "rotated", split, ""] == pytest.approx(0.0, abs=1e-12)
         assert score["r2_mean", "rotated", split, ""] < 0.5
         assert score["r2_mean", "noise", split, ""] < 0
-        assert score["procrustes_disparity", "noise", split, ""] > 0.5
+        assert score["procrustes_disparity_pooled", "noise", split, ""] > 0.5
     # the per-neuron rows are sklearn's R² of each neuron on the split's conditions
     rows = table[(table.model == "noise") & (table.analysis == "r2_per_neuron")
                  & (table.split == "seen")]

@@ -69,11 +69,11 @@ def _session(path, drop=None):
 # --- the environment on reaching paths ------------------------------------------------------
 
 def test_reaches_start_at_the_home_hand_and_end_80_mm_out_in_their_direction(tmp_path):
+    from motorloop.musim.reaching import reaching_env
     from motorloop.steps._musim import read_recordings
-    from motorloop.steps.musim_reaching import _reaching_env
 
     path = _session(tmp_path / "C_co_1.nc")
-    env = _reaching_env(read_recordings(path), {"env": ENV, "reaching": {"task_value": 0.25}}, path)
+    env = reaching_env(read_recordings(path), ENV, 0.25, path)
     home = env._hand_at(env._home)[:2]
     for c in range(N_TARGETS):
         start, end = env.targets.positions[c][0, :2], env.targets.positions[c][-1, :2]
@@ -90,11 +90,11 @@ def test_reaches_start_at_the_home_hand_and_end_80_mm_out_in_their_direction(tmp
 def test_the_reaching_env_observes_what_the_cycling_env_does(tmp_path):
     """The cross-task test needs one observation layout: same channels, one task scalar."""
     from motorloop.envs.musim import MuSimEnv
+    from motorloop.musim.reaching import reaching_env
     from motorloop.steps._musim import read_recordings
-    from motorloop.steps.musim_reaching import _reaching_env
 
     path = _session(tmp_path / "C_co_1.nc")
-    reaching = _reaching_env(read_recordings(path), {"env": ENV, "reaching": REACHING}, path)
+    reaching = reaching_env(read_recordings(path), ENV, REACHING["task_value"], path)
     t = np.arange(50) * 0.01
     circle = 40.0 * np.stack([np.cos(2 * np.pi * t), np.sin(2 * np.pi * t)], -1)[None]
     cycling = MuSimEnv(circle, {k: v for k, v in ENV.items() if k != "terminate_distance"},
@@ -263,11 +263,12 @@ def test_snapshots_are_the_policies_of_shorter_uninterrupted_runs(trained):
     assert curves.sizes["round"] == 3
     assert snapshots["eval_mse"] == pytest.approx(curves["eval_mse"].values[:2].tolist())
     assert not list((Path(outputs.model).parent / "resume").glob("*.pt"))  # removed at the end
-    from motorloop.steps._musim import read_recordings, subset_env
-    from motorloop.steps.musim_reaching import _reaching_env
+    from motorloop.musim.environments import subset_env
+    from motorloop.musim.reaching import reaching_env
+    from motorloop.steps._musim import read_recordings
 
     rec = read_recordings(recordings)
-    full = _reaching_env(rec, {"env": ENV, "reaching": REACHING}, recordings)
+    full = reaching_env(rec, ENV, REACHING["task_value"], recordings)
     every, values = list(range(N_TARGETS)), np.zeros(N_TARGETS)
     for n_rounds, expected in ((1, snapshots["policies"][0]), (2, snapshots["policies"][1]),
                                (3, _policy(outputs.model))):

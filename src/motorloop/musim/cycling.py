@@ -20,7 +20,8 @@ import xarray as xr
 
 from motorloop.errors import InputError
 
-__all__ = ["SPLITS", "kinematics_table", "neural_fit_table", "speed_splits"]
+__all__ = ["SPLITS", "condition_speeds", "kinematics_table", "neural_fit_table",
+           "seen_unseen_groups", "speed_splits"]
 
 SPLITS = ("train", "interpolated", "extrapolated")
 
@@ -55,6 +56,29 @@ def speed_splits(speeds_hz: Sequence[float], train: Sequence[int],
     low, high = speeds[train].min(), speeds[train].max()
     return ["train" if i in train else "interpolated" if low <= s <= high else "extrapolated"
             for i, s in enumerate(speeds)]
+
+
+def condition_speeds(recordings: xr.Dataset, task: Mapping, path) -> np.ndarray:
+    """The cycling speed (Hz) of each recorded condition, from ``musim.task.speeds_hz``.
+
+    Raises
+    ------
+    InputError
+        Naming ``path`` if the config gives another number of speeds than it has conditions.
+    """
+    speeds = np.asarray(task["speeds_hz"], dtype=float)
+    if speeds.shape != (recordings.sizes["condition"],):
+        raise InputError(path, "condition", f"{recordings.sizes['condition']} conditions, the "
+                         f"config gives {speeds.size} speeds (musim.task.speeds_hz)")
+    return speeds
+
+
+def seen_unseen_groups(splits: np.ndarray) -> list[tuple[str, np.ndarray]]:
+    """(name, condition indices): seen = the training speeds, unseen = all the others, and
+    overall = every speed."""
+    return [("seen", np.flatnonzero(splits == "train")),
+            ("unseen", np.flatnonzero(splits != "train")),
+            ("overall", np.arange(splits.size))]
 
 
 def kinematics_table(trained: xr.Dataset, untrained: xr.Dataset, speeds_hz: Sequence[float],

@@ -31,13 +31,13 @@ def jpca_scores(result: xr.Dataset) -> dict[str, float]:
 
     ``pc_variance``: variance share of the top PCs (the paper asks >= 0.9);
     ``jpc1_variance``: share of the windowed data's total variance in the first jPC plane;
-    ``jpc1_share_of_pcs``: the first plane's share of the PC state's variance; ``r2_skew``, ``r2_best`` and their ratio: the rotational
-    (skew-symmetric) and the unconstrained linear fit of ``dx/dt``; the same two within the
-    first plane; ``frequency_hz``: rotation of the first plane in cycles per time unit (Hz for a
-    time axis in s); ``angle_mean`` and ``angle_weighted_mean`` (weighted by the state's
-    radius): circular means of the angle between the state and its derivative in the first
-    plane (pi/2: pure rotation); ``mean_cos_to_pi_over_2``: 1 for pure rotation, about 0 for
-    none.
+    ``jpc1_share_of_pcs``: the first plane's share of the PC state's variance; ``r2_skew``,
+    ``r2_best`` and their ratio: the rotational (skew-symmetric) and the unconstrained linear fit
+    of ``dx/dt``; the same two within the first plane; ``frequency_hz``: rotation of the first
+    plane in cycles per time unit (Hz for a time axis in s); ``angle_mean`` and
+    ``angle_weighted_mean`` (weighted by the state's radius): circular means of the angle
+    between the state and its derivative in the first plane (pi/2: pure rotation);
+    ``mean_cos_to_pi_over_2``: 1 for pure rotation, about 0 for none.
     """
     pc_variance = float(result["pc_variance_captured"].sum())
     planes = result["variance_captured"].values

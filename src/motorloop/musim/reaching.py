@@ -19,7 +19,8 @@ import pandas as pd
 import xarray as xr
 
 __all__ = ["KINDS", "SWEEP", "Controller", "lra_r2", "movement_period", "mse_disparity_relation",
-           "reaching_table", "snapshot_rounds"]
+           "reaching_env", "reaching_table", "simulate_reaching", "snapshot_rounds",
+           "task_values"]
 
 # controller kinds, in the table's order: the trained reaching µSim, the cycling µSim tested on
 # reaching, the random µSim (the cross-task comparison), the training snapshots, the other models
@@ -51,6 +52,47 @@ class Controller:
     kind: str
     round: float
     activity: xr.Dataset
+
+
+def task_values(recordings: xr.Dataset, task_value: float) -> np.ndarray:
+    """One task scalar for every target (``musim.reaching.task_value``; see config.yaml)."""
+    return np.full(recordings.sizes["condition"], float(task_value))
+
+
+def reaching_env(recordings: xr.Dataset, env: dict, task_value: float, path):
+    """Every recorded reach in one environment (no early termination): the cycling stage's
+    environment (``musim.env``), so the cycling µSim observes the reaches exactly as it
+    observed cycling."""
+    # imported here: the workflow imports this module to plan the run (snapshot_rounds)
+    from motorloop.musim.environments import recorded_env
+
+    return recorded_env(recordings, task_values(recordings, task_value), env, path)
+
+
+def simulate_reaching(policy, env, recordings: xr.Dataset, task_value: float, env_settings: dict,
+                      seed: int, model_path) -> xr.Dataset:
+    """One controller on every reach, in the recordings' (condition, time, unit) schema, with
+    the task scalar of each condition instead of the cycling schema's speed and split.
+
+    Raises
+    ------
+    InputError
+        Naming ``model_path`` if the controller observes another number of values than the
+        reaching environment gives.
+    """
+    from motorloop.musim.activity import activity_dataset
+    from motorloop.musim.environments import check_observation
+    from motorloop.train.musim_rollout import simulate
+
+    check_observation(policy, env, model_path, "the reaching environment",
+                      " (musim.env.channels)")
+    sim = simulate(policy, env, seed=seed)
+    values = task_values(recordings, task_value)
+    # the cycling schema's speed and split do not apply to the reaches: the task scalar does
+    ds = activity_dataset(sim, recordings, values, ["reaching"] * values.size, env_settings)
+    ds = ds.drop_vars(["speed_hz", "split"])
+    ds["task_value"] = ("condition", values)
+    return ds
 
 
 def snapshot_rounds(n_rounds: int, every: int) -> list[int]:

@@ -19,20 +19,9 @@ import xarray as xr
 
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
+from motorloop.musim.activity import activity_dataset, check_finite, on_activity_grid, predictors
 from motorloop.steps._common import attrs_for
-from motorloop.steps._musim import (
-    activity_dataset,
-    check_finite,
-    condition_speeds,
-    on_activity_grid,
-    predictors,
-    read_recordings,
-    read_unit_rates,
-    recorded_env,
-    sac_settings,
-    subset_env,
-    untrained_policy,
-)
+from motorloop.steps._musim import read_policy, read_recordings, read_unit_rates
 
 # the steps, one per rule
 __all__ = ["compare_musim", "evaluate_musim", "simulate_musim", "train_musim"]
@@ -44,46 +33,6 @@ _OPENLOOP = "openloop"        # the open-loop RNN's model name in the neural-fit
 
 # ---------------------------------------------------------------------------------------------
 # steps
-
-
-def nusim_targets(recordings: xr.Dataset, train_speeds, n_units, path) -> xr.DataArray:
-    """What ηµSim's constrained units follow: the recorded neurons on the training speeds, each
-    scaled to [0, 1] by its minimum and maximum over them (P2 §3.13).
-
-    Returns the scaled rates (condition, time, unit) of every condition (the test speeds with
-    the training speeds' scaling) and, as attributes ``low`` and ``high``, each neuron's
-    minimum and maximum in its recorded units, to map the units back.
-    """
-    rates = recordings["rates"]
-    check_finite(rates.values, path, "rates")
-    if n_units is not None:
-        if n_units > rates.sizes["unit"]:
-            raise InputError("config", "musim.nusim.n_units", f"{n_units} units, the recording "
-                             f"{path} has {rates.sizes['unit']}")
-        rates = rates.isel(unit=slice(0, n_units))
-    train = rates.isel(condition=list(train_speeds))
-    low, high = train.min(("condition", "time")), train.max(("condition", "time"))
-    if bool((high <= low).any()):
-        flat = rates["unit"].values[(high <= low).values].tolist()
-        raise InputError(path, "rates", f"units {flat} do not vary over the training speeds; "
-                         "ηµSim cannot scale them (musim.nusim.n_units)")
-    scaled = (rates - low) / (high - low)
-    return scaled.assign_attrs(low=low.values, high=high.values)
-
-
-def _recordings_for(env, scaled: xr.DataArray, conditions, path):
-    """ηµSim's :class:`~motorloop.train.sac.Recordings` for an env of ``conditions``: one row
-    per control step (the rates at step t sit at recorded time index t, as in simulate_musim)."""
-    from motorloop.train.sac import Recordings
-
-    rows = []
-    for k, c in enumerate(conditions):
-        steps = env.episode_steps(k)
-        values = np.full((steps, scaled.sizes["unit"]), np.nan)
-        have = min(steps, scaled.sizes["time"])
-        values[:have] = scaled.values[c, :have]
-        rows.append(values)
-    return Recordings(rows, units=list(range(scaled.sizes["unit"])), source=str(path))
 
 
 def _check_pretrained(path, settings, meta: dict) -> dict:
@@ -129,7 +78,9 @@ def train_musim(inputs, outputs, params):
     file is checked against the settings and taken as it is.
     """
     from motorloop.io.artifacts import sha256_of_params
-    from motorloop.musim.cycling import speed_splits
+    from motorloop.musim.cycling import condition_speeds, speed_splits
+    from motorloop.musim.environments import recorded_env, sac_settings, subset_env
+    from motorloop.musim.nusim import nusim_recordings, nusim_targets
     from motorloop.train.sac import curves_dataset, save_model, train
 
     recordings = read_recordings(inputs.recordings)
@@ -156,12 +107,8 @@ def train_musim(inputs, outputs, params):
         if params["nusim"] is not None:
             scaled = nusim_targets(read_unit_rates(inputs.recordings), train_speeds,
                                    params["nusim"]["n_units"], inputs.recordings)
-            if scaled.sizes["unit"] > settings.n_rnn:
-                raise InputError("config", "musim.nusim.n_units", f"{scaled.sizes['unit']} "
-                                 f"recorded neurons ({inputs.recordings}) cannot each have one of "
-                                 f"the {settings.n_rnn} RNN units (musim.sac.n_rnn)")
-            train_env = subset_env(full, train_speeds, speeds, env)
-            constrained = _recordings_for(train_env, scaled, train_speeds, inputs.recordings)
+            constrained = nusim_recordings(subset_env(full, train_speeds, speeds, env), scaled,
+                                           train_speeds, settings.n_rnn, inputs.recordings)
             log.info("ηµSim: RNN units 0-%d follow the %d recorded neurons (weight %g)",
                      scaled.sizes["unit"] - 1, scaled.sizes["unit"], settings.nusim_weight)
         resume = Path(outputs.model).parent / "resume" / (
@@ -184,21 +131,16 @@ def train_musim(inputs, outputs, params):
 def simulate_musim(inputs, outputs, params):
     """The trained controller (deterministic) on every recorded speed: RNN rates, hand paths,
     excitations, in the recordings' (condition, time, unit) schema."""
-    from motorloop.musim.cycling import speed_splits
+    from motorloop.musim.cycling import condition_speeds, speed_splits
+    from motorloop.musim.environments import check_observation, recorded_env
     from motorloop.train.musim_rollout import kinematic_mse, simulate
-    from motorloop.train.sac import policy_from_checkpoint
 
     recordings = read_recordings(inputs.recordings)
     speeds = condition_speeds(recordings, params["task"], inputs.recordings)
     splits = speed_splits(speeds, params["task"]["train_speeds"])
     env = recorded_env(recordings, speeds, params["env"], inputs.recordings)
-    try:
-        policy = policy_from_checkpoint(inputs.model)
-    except (ValueError, RuntimeError) as exc:
-        raise InputError(inputs.model, "agent.policy", str(exc)) from exc
-    if policy.n_obs != env.observation_space.shape[0]:
-        raise InputError(inputs.model, "dims.n_obs", f"the controller observes {policy.n_obs} "
-                         f"values, the environment gives {env.observation_space.shape[0]}")
+    policy = read_policy(inputs.model)
+    check_observation(policy, env, inputs.model)
     sim = simulate(policy, env, seed=params["seed"])
     ds = activity_dataset(sim, recordings, speeds, splits, params["env"])
     ds.attrs.update(model=params["controller"], session=params["controller"], subject="model",
@@ -215,7 +157,8 @@ def evaluate_musim(inputs, outputs, params):
     bar)."""
     import pandas as pd
 
-    from motorloop.musim.cycling import kinematics_table
+    from motorloop.musim.cycling import condition_speeds, kinematics_table
+    from motorloop.musim.environments import recorded_env, sac_settings, untrained_policy
     from motorloop.train.musim_rollout import simulate
 
     recordings = read_recordings(inputs.recordings)

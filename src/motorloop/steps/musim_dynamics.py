@@ -17,8 +17,8 @@ import xarray as xr
 
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
+from motorloop.musim.activity import check_finite, on_activity_grid
 from motorloop.steps._common import attrs_for
-from motorloop.steps._musim import check_finite, on_activity_grid
 
 __all__ = ["ellipses_musim", "jpca_musim", "plot_musim_fig2"]  # the steps, one per rule
 
@@ -109,8 +109,8 @@ def _table(path, value: str):
 def plot_musim_fig2(inputs, outputs, params):
     """Fig. 2: hand paths, kinematic MSE, CCA and LRA R², jPC planes, angle distributions and
     stacked ellipses of the µSim controller next to the recorded neurons."""
-    from motorloop.musim.figures.cycling import fig2_data, plot_fig2
     from motorloop.figures.style import save_figure
+    from motorloop.musim.figures.cycling import fig2_data, plot_fig2
 
     hand = ("condition", "time", "hand_pos_channel")
     activity = read_artifact(inputs.activity, dims={"hand_pos": hand, "speed_hz": ("condition",),

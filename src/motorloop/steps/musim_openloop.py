@@ -15,8 +15,9 @@ import xarray as xr
 
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact
+from motorloop.musim.activity import check_finite
 from motorloop.steps._common import attrs_for
-from motorloop.steps._musim import check_finite, condition_speeds, regular_time_step
+from motorloop.steps._musim import regular_time_step
 
 __all__ = ["train_openloop"]  # the steps, one per rule
 
@@ -55,7 +56,7 @@ def _activity(recordings: xr.Dataset, emg: np.ndarray, rates: np.ndarray, r2: np
 def train_openloop(inputs, outputs, params):
     """Fit the open-loop RNN (speed -> EMG) on the training speeds; its rates and EMG on every
     recorded speed, with the EMG fit (R²) per speed."""
-    from motorloop.musim.cycling import SPLITS, speed_splits
+    from motorloop.musim.cycling import SPLITS, condition_speeds, speed_splits
     from motorloop.train.openloop import (
         OpenLoopSettings,
         emg_r2,

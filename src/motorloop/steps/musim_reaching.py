@@ -6,14 +6,12 @@ The reaching recordings are one preprocessed centre-out session (``hand_pos``, `
 ``hand_vel``: condition x time x channel, trial-averaged per target). The environment is the
 cycling stage's (``musim.env``: the same model, reward and observation channels), so the cycling
 µSim observes the reaching task exactly as it observed cycling; every target gets the same task
-scalar (``musim.reaching.task_value``). The environment and policy helpers are the cycling
-stage's (:mod:`motorloop.steps.musim`).
+scalar (``musim.reaching.task_value``). The science is in :mod:`motorloop.musim.reaching` and
+:mod:`motorloop.musim.snapshots`.
 """
 
 from __future__ import annotations
 
-import copy
-import dataclasses
 import logging
 import os
 from pathlib import Path
@@ -23,18 +21,9 @@ import xarray as xr
 
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
+from motorloop.musim.activity import check_finite, on_activity_grid, predictors
 from motorloop.steps._common import attrs_for
-from motorloop.steps._musim import (
-    activity_dataset,
-    check_finite,
-    on_activity_grid,
-    predictors,
-    read_recordings,
-    recorded_env,
-    sac_settings,
-    subset_env,
-    untrained_policy,
-)
+from motorloop.steps._musim import read_policy, read_recordings
 
 # the steps, one per rule
 __all__ = [
@@ -46,96 +35,44 @@ __all__ = [
 
 log = logging.getLogger("motorloop")
 
-SNAPSHOTS_FORMAT = "motorloop-musim-snapshots-1"
 _NEURAL = ("condition", "time", "unit")
 _SIMULATION = {"rates": _NEURAL, "hand": ("condition", "time", "axis"),
                "target": ("condition", "time", "axis"), "hand_start": ("condition", "axis")}
-
-
-def _task_values(recordings: xr.Dataset, reaching: dict) -> np.ndarray:
-    """One task scalar for every target (``musim.reaching.task_value``; see config.yaml)."""
-    return np.full(recordings.sizes["condition"], float(reaching["task_value"]))
-
-
-def _reaching_env(recordings: xr.Dataset, params, path):
-    """Every recorded reach in one environment (no early termination)."""
-    return recorded_env(recordings, _task_values(recordings, params["reaching"]), params["env"],
-                        path)
 
 
 # ---------------------------------------------------------------------------------------------
 # training
 
 
-def _snapshot_meta(snapshots: dict) -> dict:
-    rounds = sorted(snapshots)
-    return {"snapshot_rounds": rounds, "snapshot_policies": [snapshots[r] for r in rounds]}
-
-
-def _saved_snapshots(resume: Path) -> dict:
-    """The snapshots a killed run had kept, from its running checkpoint (none without one)."""
-    from motorloop.train.sac import load_checkpoint
-
-    if not resume.is_file():
-        return {}
-    meta = load_checkpoint(resume)["meta"]
-    return dict(zip(meta.get("snapshot_rounds", []), meta.get("snapshot_policies", [])))
-
-
-def _write_snapshots(path, snapshots: dict, curves: xr.Dataset) -> None:
-    """Policy weights at each snapshot round, with that round's deterministic MSE (atomic)."""
-    import torch
-
-    path = Path(path)
-    rounds = sorted(snapshots)
-    eval_mse = [float(curves["eval_mse"].values[r - 1]) for r in rounds]
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save({"format": SNAPSHOTS_FORMAT, "rounds": rounds, "eval_mse": eval_mse,
-                "policies": [snapshots[r] for r in rounds]}, tmp)
-    os.replace(tmp, path)
-
-
 def train_musim_reaching(inputs, outputs, params):
     """Train µSim with SAC on every recorded reach, keeping its policy every ``eval_every``
-    rounds (the snapshots: the sweep of controllers of Fig. 5e); resumable after a kill.
-
-    The run goes from snapshot to snapshot through the cycling stage's resumable training
-    (:func:`motorloop.train.sac.train` continued from its checkpoint, which gives the policy
-    of one uninterrupted run); the checkpoint carries the snapshots kept so far, so a killed
-    job resumes with them. The checkpoint's name hashes the rule's parameters, as in
-    :func:`motorloop.steps.musim.train_musim`.
+    rounds (the snapshots: the sweep of controllers of Fig. 5e); resumable after a kill
+    (:func:`motorloop.musim.snapshots.train_with_snapshots`). The checkpoint's name hashes the
+    rule's parameters, as in :func:`motorloop.steps.musim.train_musim`.
     """
     from motorloop.io.artifacts import sha256_of_params
-    from motorloop.musim.reaching import snapshot_rounds
-    from motorloop.train.sac import EpisodeReplay, save_checkpoint, train
+    from motorloop.musim.environments import sac_settings
+    from motorloop.musim.reaching import reaching_env, snapshot_rounds, task_values
+    from motorloop.musim.snapshots import save_snapshots, train_with_snapshots
+    from motorloop.train.sac import EpisodeReplay, save_checkpoint
 
     recordings = read_recordings(inputs.recordings)
     settings = sac_settings(params["sac"])
-    env = params["env"]
-    full = _reaching_env(recordings, params, inputs.recordings)
-    values = _task_values(recordings, params["reaching"])
-    every = list(range(full.n_conditions))
+    task_value = params["reaching"]["task_value"]
+    full = reaching_env(recordings, params["env"], task_value, inputs.recordings)
     resume = (Path(outputs.model).parent / "resume"
               / f"musim_reaching-{sha256_of_params(params)[:12]}.pt")
-    meta = {"session": params["session"], "task_value": float(params["reaching"]["task_value"])}
-    snapshots = _saved_snapshots(resume)
+    meta = {"session": params["session"], "task_value": float(task_value)}
     stops = snapshot_rounds(settings.n_rounds, settings.eval_every)
     log.info("%d targets, task scalar %g; policy snapshots at rounds %s", full.n_conditions,
              meta["task_value"], stops)
-    for stop in [*stops, settings.n_rounds]:
-        if stop in snapshots:  # kept before the kill
-            continue
-        agent, curves = train(
-            lambda: subset_env(full, every, values, env, env["terminate_distance"]),
-            dataclasses.replace(settings, n_rounds=stop), eval_env=full, checkpoint=resume,
-            meta={**meta, **_snapshot_meta(snapshots)})
-        if stop < settings.n_rounds:
-            snapshots[stop] = copy.deepcopy(agent.policy.state_dict())
+    agent, curves, snapshots = train_with_snapshots(
+        full, task_values(recordings, task_value), settings, params["env"], stops, resume, meta)
     # the model file as the cycling stage's: networks, optimisers, curves, no replay buffer
     save_checkpoint(outputs.model, agent, EpisodeReplay(settings.buffer_episodes),
                     settings.n_rounds, {k: curves[k].values.tolist() for k in curves.data_vars},
                     meta)
-    _write_snapshots(outputs.snapshots, snapshots, curves)
+    save_snapshots(outputs.snapshots, snapshots, curves)
     os.remove(resume)
     curves.attrs.update(session=params["session"], snapshot_rounds=list(stops) or "none")
     write_artifact(curves, outputs.curves, attrs_for("train_musim_reaching", params, inputs))
@@ -147,77 +84,35 @@ def train_musim_reaching(inputs, outputs, params):
 # simulation
 
 
-def _trained_policy(path):
-    from motorloop.train.sac import policy_from_checkpoint
-
-    try:
-        return policy_from_checkpoint(path)
-    except (ValueError, RuntimeError) as exc:
-        raise InputError(path, "agent.policy", str(exc)) from exc
-
-
-def _snapshot_policies(model, path) -> list:
-    """(round, policy) of every snapshot: the trained policy's networks with its weights."""
-    import torch
-
-    base = _trained_policy(model)
-    try:
-        state = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # torch raises several types for unreadable files
-        raise InputError(path, "file", f"not a readable snapshot file ({exc})") from exc
-    if not isinstance(state, dict) or state.get("format") != SNAPSHOTS_FORMAT:
-        raise InputError(path, "format", f"not a µSim snapshot file ({SNAPSHOTS_FORMAT})")
-    policies = []
-    for rnd, weights in zip(state["rounds"], state["policies"]):
-        policy = copy.deepcopy(base)
-        try:
-            policy.load_state_dict(weights)
-        except RuntimeError as exc:
-            raise InputError(path, f"policies[round {rnd}]", str(exc)) from exc
-        policies.append((int(rnd), policy))
-    return policies
-
-
 def _controllers(controller: str, inputs, env, params) -> list:
     """(round of the reaching training or NaN, policy) of one controller (snapshots: many)."""
+    from motorloop.musim.environments import sac_settings, untrained_policy
+    from motorloop.musim.snapshots import load_snapshot_policies
+
     if controller == "reaching":
-        return [(params["sac"]["n_rounds"], _trained_policy(inputs.model))]
+        return [(params["sac"]["n_rounds"], read_policy(inputs.model))]
     if controller == "snapshots":
-        return _snapshot_policies(inputs.model, inputs.snapshots)
+        return load_snapshot_policies(read_policy(inputs.model), inputs.snapshots)
     if controller == "cycling":
-        return [(np.nan, _trained_policy(inputs.model))]
+        return [(np.nan, read_policy(inputs.model))]
     if controller == "random":  # the reaching run's start: its seed, widths and sizes
         return [(0, untrained_policy(env, sac_settings(params["sac"])))]
     raise InputError("config", "controller", f"unknown µSim controller {controller!r}")
 
 
-def _simulated(policy, env, recordings, params, model_path) -> xr.Dataset:
-    """One controller on every reach, in the recordings' (condition, time, unit) schema."""
-    from motorloop.train.musim_rollout import simulate
-
-    if policy.n_obs != env.observation_space.shape[0]:
-        raise InputError(model_path, "dims.n_obs", f"the controller observes {policy.n_obs} "
-                         f"values, the reaching environment gives "
-                         f"{env.observation_space.shape[0]} (musim.env.channels)")
-    sim = simulate(policy, env, seed=params["seed"])
-    values = _task_values(recordings, params["reaching"])
-    # the cycling schema's speed and split do not apply to the reaches: the task scalar does
-    ds = activity_dataset(sim, recordings, values, ["reaching"] * values.size, params["env"])
-    ds = ds.drop_vars(["speed_hz", "split"])
-    ds["task_value"] = ("condition", values)
-    return ds
-
-
 def simulate_musim_reaching(inputs, outputs, params):
     """One controller (deterministic) on every recorded reach: RNN rates, hand paths,
     excitations; the snapshots of the reaching training along a leading ``round`` dim."""
+    from motorloop.musim.reaching import reaching_env, simulate_reaching
     from motorloop.train.musim_rollout import kinematic_mse
 
     controller = params["controller"]
     recordings = read_recordings(inputs.recordings)
-    env = _reaching_env(recordings, params, inputs.recordings)
+    task_value = params["reaching"]["task_value"]
+    env = reaching_env(recordings, params["env"], task_value, inputs.recordings)
     model_path = getattr(inputs, "model", "config")
-    runs = [(rnd, _simulated(policy, env, recordings, params, model_path))
+    runs = [(rnd, simulate_reaching(policy, env, recordings, task_value, params["env"],
+                                    params["seed"], model_path))
             for rnd, policy in _controllers(controller, inputs, env, params)]
     if controller == "snapshots":
         ds = xr.concat([sim for _, sim in runs], dim="round")
@@ -305,8 +200,8 @@ def evaluate_musim_reaching(inputs, outputs, params):
 def plot_musim_fig5(inputs, outputs, params):
     """Fig. 5: the reaches, the neural fit of each model, disparity against kinematic MSE
     across controllers, and the cross-task kinematic MSE."""
-    from motorloop.musim.figures.reaching import fig5_data, plot_fig5
     from motorloop.figures.style import save_figure
+    from motorloop.musim.figures.reaching import fig5_data, plot_fig5
 
     table = read_artifact(inputs.table, dims={"kinematic_mse": ("row",)})
     activity = read_artifact(inputs.activity, dims={"hand_pos": ("condition", "time",

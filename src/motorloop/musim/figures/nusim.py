@@ -30,7 +30,7 @@ def fig3_data(nusim: xr.Dataset, hand_recorded: xr.DataArray, fit: pd.DataFrame,
     hand_recorded : xarray.DataArray
         The recorded hand paths on the same grid (condition, time, channel).
     fit : pandas.DataFrame
-        ``compare_nusim``'s table.
+        ``compare_nusim``'s table (:func:`motorloop.musim.nusim.nusim_fit_table`).
     predicted, recorded : ndarray (condition, time, unit)
         ηµSim's units mapped to the recorded units, and the recorded rates; the figure shows
         the best-fitted neurons at the fastest test speed.
@@ -43,7 +43,7 @@ def fig3_data(nusim: xr.Dataset, hand_recorded: xr.DataArray, fit: pd.DataFrame,
             rows = per_neuron[(per_neuron.model == model) & (per_neuron.split == split)]
             if len(rows):
                 r2[i, j] = rows.set_index("unit").score.reindex(units).values
-    disparity = fit[fit.analysis == "procrustes_disparity"].pivot(
+    disparity = fit[fit.analysis == "procrustes_disparity_pooled"].pivot(
         index="model", columns="split", values="score").reindex(index=list(MODELS),
                                                                 columns=["seen", "unseen"])
     splits = nusim["split"].values.astype(str)
