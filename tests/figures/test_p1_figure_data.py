@@ -7,7 +7,7 @@ import xarray as xr
 
 from motorloop.pretrain.figures import fig4_data, plot_fig4
 from motorloop.figures.style import layout_problems
-from motorloop.steps.pretrain import _monkey_block
+from motorloop.pretrain.tables import table3_block
 
 SESSIONS = {"C": ["C_co_1", "C_co_2", "C_co_3"], "M": ["M_co_1", "M_co_2", "M_co_3", "M_co_4"]}
 BOOTSTRAP = {"n_boot": 500, "confidence_level": 0.9, "seed": 3}
@@ -51,8 +51,8 @@ def _table3_and_inputs(seed, reverse=False):
     monkey_row = {s: pd.Series(rng.uniform(3.0, 4.0, len(names)), index=names)
                   for s, names in SESSIONS.items()}
     order = (lambda items: list(items)[::-1]) if reverse else list
-    table3 = xr.concat([_monkey_block(subject, sessions, monkey_row[subject], comparisons,
-                                      order(comparisons), BOOTSTRAP)
+    table3 = xr.concat([table3_block(subject, sessions, monkey_row[subject], comparisons,
+                                     order(comparisons), BOOTSTRAP)
                         for subject, sessions in order(SESSIONS.items())], dim="monkey")
     monkey = {s: row.to_numpy() for s, row in monkey_row.items()}
     return comparisons, monkey, table3, *_activity_and_jpca(rng)

@@ -19,11 +19,14 @@ from tests.p1.test_p1_steps import _named, _p1, _train, _train_params
 from motorloop.device import randn, resolve_device, to_cpu
 from motorloop.errors import InputError
 from motorloop.models.controller import build_controller
+from motorloop.pretrain.conditions import training_sampler
+from motorloop.pretrain.controllers import load_model, new_controller
+from motorloop.pretrain.registry import ModelSpec
 from motorloop.steps import pretrain as steps
 from motorloop.steps import run_step
+from motorloop.steps._common import seed_for
 from motorloop.tasks.reaching import Timing, center_out_conditions, make_batch
 from motorloop.train.evaluate import behaviour
-from motorloop.pretrain.registry import ModelSpec
 from motorloop.train.supervised import TrainOptions, load_checkpoint, save_checkpoint, train
 
 cuda = pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
@@ -142,15 +145,16 @@ def test_the_step_with_device_cpu_equals_the_same_training_called_directly(tmp_p
     params = _train_params(_p1(), "sr_dense", 2)
     state = _train(tmp_path, params, "step")
     spec = ModelSpec(**params["spec"])
-    controller = steps._controller(spec, params["model"])
+    seed = seed_for(spec.seed, spec.name)
+    controller = new_controller(spec, params["model"], seed)
     block = params["training"]["tasks"]["grid"]
     training = params["training"]
     from motorloop.train.supervised import LossOptions, LossWeights
 
-    curves = train(controller, steps._sampler(spec, params["tasks"], block,
-                                              params["model"]["dt_s"]),
+    curves = train(controller, training_sampler(spec, params["tasks"], block,
+                                                params["model"]["dt_s"]),
                    TrainOptions(n_batches=2, lr=training["lr"], grad_clip=training["grad_clip"],
-                                seed=steps.seed_for(spec.seed, spec.name)),
+                                seed=seed),
                    LossWeights(**training["weights"][spec.loss_key]),
                    LossOptions(position_window=training["position_window"],
                                muscle=training["muscle_loss"]))
@@ -261,8 +265,9 @@ def test_a_cuda_trained_model_evaluates_alike_on_both_devices(tmp_path):
     params = _train_params(_p1(), "sr_dense", 2) | {"device": "cuda"}
     _train(tmp_path, params, "gpu")
     spec = ModelSpec(**params["spec"])
-    on_gpu = steps.load_model(tmp_path / "gpu.pt", spec, params["model"], torch.device("cuda"))
-    on_cpu = steps.load_model(tmp_path / "gpu.pt", spec, params["model"])
+    seed = seed_for(spec.seed, spec.name)
+    on_gpu = load_model(tmp_path / "gpu.pt", spec, params["model"], seed, torch.device("cuda"))
+    on_cpu = load_model(tmp_path / "gpu.pt", spec, params["model"], seed)
     assert on_gpu.device.type == "cuda" and on_cpu.device.type == "cpu"
     a, b = behaviour(on_gpu, CONDS, TIMING, paths=True), behaviour(on_cpu, CONDS, TIMING,
                                                                    paths=True)

@@ -8,7 +8,7 @@ import numpy as np
 
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
-from motorloop.steps._common import across_subject_means, attrs_for
+from motorloop.steps._common import attrs_for
 
 # the steps, one per rule
 __all__ = [
@@ -97,6 +97,7 @@ def tabulate_monkey_alignment(inputs, outputs, params):
     session-level bootstrap CI (the 'Monkey' row of P1 Table 3)."""
     import xarray as xr
 
+    from motorloop.pretrain.tables import across_subject_means
     from motorloop.stats.bootstrap import bootstrap_mean
 
     blocks = []
