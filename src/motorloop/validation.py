@@ -87,6 +87,13 @@ def check_finite(values: np.ndarray, name: str) -> None:
         raise ValueError(f"{name}: expected finite values, found {n_bad} NaN or infinite entries")
 
 
+def check_real_array(values: np.ndarray, name: str) -> None:
+    """Raise ``ValueError`` unless ``values`` holds real numbers (no bool, complex or object
+    dtype) that are all finite."""
+    _check_numeric(values, name)
+    check_finite(values, name)
+
+
 def as_matrix(data: np.ndarray, name: str, min_rows: int = 2) -> np.ndarray:
     """Return ``data`` as a finite float64 2-D matrix (samples x features) with enough rows."""
     values = np.asarray(data)
@@ -120,10 +127,47 @@ def stack_samples(data: xr.DataArray) -> np.ndarray:
 
 
 def check_integer(value: object, name: str, minimum: int) -> int:
-    """Return ``value`` as an int; raise ``ValueError`` unless it is an integer >= ``minimum``."""
+    """Return ``value`` as an int; raise ``ValueError`` unless it is an integer >= ``minimum``.
+
+    Python and numpy integers count; ``bool`` does not (``True`` is no count of anything).
+    """
     if isinstance(value, bool) or not isinstance(value, Integral) or value < minimum:
         raise ValueError(f"{name}: expected an integer >= {minimum}, got {value!r}")
     return int(value)
+
+
+def check_seed(seed: object, name: str = "seed", generators: bool = False):
+    """Return an explicit seed: an integer, or with ``generators`` also a numpy ``Generator`` or
+    ``SeedSequence``.
+
+    Parameters
+    ----------
+    seed : object
+        The candidate.
+    name : str
+        Argument name used in error messages.
+    generators : bool
+        Whether a ``numpy.random.Generator`` or ``SeedSequence`` is accepted (and returned as is).
+
+    Returns
+    -------
+    int, numpy.random.Generator or numpy.random.SeedSequence
+
+    Raises
+    ------
+    ValueError
+        If ``seed`` is None or a bool: every random draw needs an explicit seed.
+    TypeError
+        If ``seed`` is of another type.
+    """
+    kinds = "an int or a numpy Generator" if generators else "an int"
+    if seed is None or isinstance(seed, bool):
+        raise ValueError(f"{name}: expected {kinds} (an explicit seed), got {seed!r}")
+    if isinstance(seed, Integral):
+        return int(seed)
+    if generators and isinstance(seed, (np.random.Generator, np.random.SeedSequence)):
+        return seed
+    raise TypeError(f"{name}: expected {kinds}, got {type(seed).__name__}")
 
 
 def check_bool(value: object, name: str) -> bool:
@@ -133,20 +177,50 @@ def check_bool(value: object, name: str) -> bool:
     return bool(value)
 
 
-def check_real(value: object, name: str) -> float:
-    """Return ``value`` as a float, or raise ``ValueError`` unless it is a finite real number."""
+def check_real(value: object, name: str, minimum: float | None = None,
+               maximum: float | None = None, *, exclusive_minimum: bool = False,
+               exclusive_maximum: bool = False) -> float:
+    """Return ``value`` as a float; raise ``ValueError`` unless it is a finite real number within
+    the bounds.
+
+    Parameters
+    ----------
+    value : object
+        The candidate: a Python or numpy real number (not a bool).
+    name : str
+        Argument name used in error messages.
+    minimum, maximum : float, optional
+        Bounds (None: unbounded on that side), included unless ``exclusive_minimum`` or
+        ``exclusive_maximum``.
+
+    Examples
+    --------
+    ``check_real(x, "gamma", 0, 1)`` accepts 0 <= x <= 1; ``check_real(x, "tau", 0, 1,
+    exclusive_minimum=True)`` accepts 0 < x <= 1.
+    """
     if isinstance(value, bool) or not isinstance(value, Real) or not np.isfinite(value):
         raise ValueError(f"{name}: expected a finite real number, got {value!r}")
+    too_low = minimum is not None and (value <= minimum if exclusive_minimum else value < minimum)
+    too_high = maximum is not None and (value >= maximum if exclusive_maximum else value > maximum)
+    if too_low or too_high:
+        bounds = _interval(minimum, maximum, exclusive_minimum, exclusive_maximum)
+        raise ValueError(f"{name}: expected a number {bounds}, got {value!r}")
     return float(value)
+
+
+def _interval(minimum, maximum, exclusive_minimum: bool, exclusive_maximum: bool) -> str:
+    """``in (0, 1]`` for two bounds, ``> 0`` or ``<= 1`` for one."""
+    if minimum is not None and maximum is not None:
+        return (f"in {'(' if exclusive_minimum else '['}{minimum}, "
+                f"{maximum}{')' if exclusive_maximum else ']'}")
+    if minimum is not None:
+        return f"{'>' if exclusive_minimum else '>='} {minimum}"
+    return f"{'<' if exclusive_maximum else '<='} {maximum}"
 
 
 def check_positive_real(value: object, name: str, allow_zero: bool = False) -> float:
     """Return ``value`` as a float, or raise ``ValueError`` unless it is finite and positive."""
-    value = check_real(value, name)
-    if value < 0 or (value == 0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise ValueError(f"{name}: expected a number {bound}, got {value!r}")
-    return float(value)
+    return check_real(value, name, 0, exclusive_minimum=not allow_zero)
 
 
 def check_choice(value: object, choices: Iterable[str], name: str) -> str:

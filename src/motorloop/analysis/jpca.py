@@ -18,6 +18,7 @@ from motorloop.validation import (
     as_neural_data,
     check_at_least,
     check_bool,
+    check_finite,
     check_integer,
     check_positive_real,
     check_rank,
@@ -362,8 +363,7 @@ def state_derivative_angles(plane_projection: xr.DataArray | np.ndarray) -> xr.D
             f"plane_projection: expected shape (condition, time, 2), got {values.shape}"
         )
     check_at_least(values.shape[1], 2, "time points", "plane_projection")
-    if not np.all(np.isfinite(values)):
-        raise ValueError("plane_projection: expected finite values, found NaN or infinite entries")
+    check_finite(values, "plane_projection")
     state = values[:, :-1]
     step = np.diff(values, axis=1)
     angle = np.arctan2(step[..., 1], step[..., 0]) - np.arctan2(state[..., 1], state[..., 0])

@@ -12,7 +12,7 @@ from motorloop.validation import (
     as_matrix,
     as_neural_data,
     check_integer,
-    check_positive_real,
+    check_real,
     labels_from_one,
     stack_samples,
 )
@@ -152,9 +152,7 @@ def n_components_for_variance(explained_variance_ratio: xr.DataArray | np.ndarra
         )
     if not np.all(np.isfinite(ratios)) or np.any(ratios < 0):
         raise ValueError("explained_variance_ratio: expected finite, non-negative ratios")
-    fraction = check_positive_real(fraction, "fraction")
-    if fraction > 1:
-        raise ValueError(f"fraction: expected a number in (0, 1], got {fraction!r}")
+    fraction = check_real(fraction, "fraction", 0, 1, exclusive_minimum=True)
     cumulative = np.cumsum(ratios)
     # A small tolerance so that ratios summing to exactly the target count as reaching it.
     reached = np.nonzero(cumulative >= fraction - 1e-12)[0]

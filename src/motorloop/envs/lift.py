@@ -18,10 +18,11 @@ from __future__ import annotations
 import contextlib
 import io
 from dataclasses import dataclass
-from numbers import Real
 
 import mujoco
 import numpy as np
+
+from motorloop.validation import check_finite, check_integer, check_real
 
 __all__ = [
     "ACTION_DIM",
@@ -169,14 +170,6 @@ def _make_env_class():
     return _ElongatedPickAndPlace
 
 
-def _check_real(name: str, value, low: float | None = None) -> float:
-    if isinstance(value, bool) or not isinstance(value, Real) or not np.isfinite(value):
-        raise ValueError(f"{name}: expected a finite number, got {value!r}")
-    if low is not None and value < low:
-        raise ValueError(f"{name}: must be >= {low}, got {value}")
-    return float(value)
-
-
 class LiftEnv:
     """Reach, grasp and lift an elongated block whose centre of mass can be moved between trials.
 
@@ -210,12 +203,12 @@ class LiftEnv:
                  obj_range: float = 0.05, start_offset=(0.0, 0.0), lift_height: float = 0.1,
                  success_height: float = 0.05):
         self.block = block if block is not None else BlockSpec()
-        obj_range = _check_real("obj_range", obj_range, 0.0)
+        obj_range = check_real(obj_range, "obj_range", 0.0)
         if obj_range > 0.15:
             raise ValueError("obj_range: at most 0.15 m keeps the block on the table, got "
                              f"{obj_range}")
-        self.lift_height = _check_real("lift_height", lift_height, 0.0)
-        self.success_height = _check_real("success_height", success_height, 0.0)
+        self.lift_height = check_real(lift_height, "lift_height", 0.0)
+        self.success_height = check_real(success_height, "success_height", 0.0)
         start = np.asarray(start_offset, dtype=float)
         if (start.shape != (2,) or not np.all(np.isfinite(start))
                 or np.abs(start).max() + obj_range > 0.15):
@@ -244,7 +237,7 @@ class LiftEnv:
         offset : float
             Metres from the geometric centre; must lie strictly inside the block.
         """
-        offset = _check_real("com_offset", offset)
+        offset = check_real(offset, "com_offset")
         half = self.block.half_size[0]
         if abs(offset) >= half:
             raise ValueError(f"com_offset: {offset} m lies outside the block (|offset| must be "
@@ -290,9 +283,7 @@ class LiftEnv:
         numpy.ndarray, shape (OBS_DIM,)
             The observation (see `OBS_NAMES`).
         """
-        if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-            raise ValueError(f"seed: expected a non-negative integer, got {seed!r}")
-        fetch_obs, _ = self._env.reset(seed=int(seed))
+        fetch_obs, _ = self._env.reset(seed=check_integer(seed, "seed", 0))
         return self._observe(fetch_obs)
 
     def step(self, action) -> np.ndarray:
@@ -313,8 +304,7 @@ class LiftEnv:
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (ACTION_DIM,):
             raise ValueError(f"action: expected shape ({ACTION_DIM},), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action: contains NaN or infinite values: {a}")
+        check_finite(a, "action")
         fetch_obs, *_ = self._env.step(np.clip(a, -1.0, 1.0))
         return self._observe(fetch_obs)
 

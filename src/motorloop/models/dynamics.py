@@ -12,6 +12,8 @@ import numpy as np
 import torch
 from torch import nn
 
+from motorloop.validation import check_integer
+
 __all__ = ["DynamicsModel", "ReplayBuffer", "mse_loss", "prediction_distances"]
 
 _STD_FLOOR = 1e-6  # a state entry that never changed in the data (e.g. yaw of a flat block)
@@ -40,8 +42,7 @@ class DynamicsModel(nn.Module):
         super().__init__()
         for name, value in (("obs_dim", obs_dim), ("action_dim", action_dim),
                             ("hidden", hidden), ("n_layers", n_layers)):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-                raise ValueError(f"{name}: expected a positive integer, got {value!r}")
+            check_integer(value, name, 1)
         self.obs_dim, self.action_dim = int(obs_dim), int(action_dim)
         layers, width = [], obs_dim + action_dim
         for _ in range(n_layers):
@@ -106,10 +107,7 @@ class ReplayBuffer:
     """
 
     def __init__(self, obs_dim: int, action_dim: int, capacity: int = 1_000_000):
-        if (isinstance(capacity, bool) or not isinstance(capacity, (int, np.integer))
-                or capacity < 1):
-            raise ValueError(f"capacity: expected a positive integer, got {capacity!r}")
-        self.capacity = int(capacity)
+        self.capacity = check_integer(capacity, "capacity", 1)
         self.obs_dim, self.action_dim = int(obs_dim), int(action_dim)
         # Storage grows by doubling up to the capacity: 10^6 transitions preallocated would take
         # ~220 MB per buffer, and the adaptation experiment copies the buffer once per arm.

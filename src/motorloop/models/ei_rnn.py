@@ -23,13 +23,9 @@ import torch
 from torch import nn
 
 from motorloop.device import randn
+from motorloop.validation import check_choice, check_integer, check_positive_real
 
 MIN_UNITS = 10  # the CCA of P1 reduces each population to 10 PCs; fewer units cannot be compared
-
-
-def _check(name, value, ok, expected):
-    if not ok:
-        raise ValueError(f"{name} must be {expected}, got {value!r}")
 
 
 class EIRNN(nn.Module):
@@ -72,20 +68,19 @@ class EIRNN(nn.Module):
                  b_out_init: float = 0.6, h0_std: float = 0.1, enforce_dale: bool = True,
                  seed: int = 0):
         super().__init__()
-        _check("n_units", n_units, isinstance(n_units, int) and n_units >= MIN_UNITS,
-               f"an int >= {MIN_UNITS} (CCA compares 10 PCs)")
-        _check("n_inputs", n_inputs, isinstance(n_inputs, int) and n_inputs >= 1, "an int >= 1")
-        _check("n_outputs", n_outputs, isinstance(n_outputs, int) and n_outputs >= 1,
-               "an int >= 1")
+        check_integer(n_units, "n_units (CCA compares 10 PCs)", MIN_UNITS)
+        check_integer(n_inputs, "n_inputs", 1)
+        check_integer(n_outputs, "n_outputs", 1)
         n_exc = round(frac_exc * n_units)
-        _check("frac_exc", frac_exc, 0 < n_exc < n_units,
-               f"such that both populations are non-empty for N={n_units}")
-        _check("tau, dt", (tau, dt), 0 < dt <= tau, "0 < dt <= tau")
-        _check("sigma_rec", sigma_rec, sigma_rec >= 0, ">= 0")
-        _check("noise_scaling", noise_scaling, noise_scaling in ("song", "authors"),
-               "'song' or 'authors'")
-        _check("spectral_radius", spectral_radius, spectral_radius > 0, "> 0")
-        _check("h0_std", h0_std, h0_std >= 0, ">= 0")
+        if not 0 < n_exc < n_units:
+            raise ValueError(f"frac_exc must be such that both populations are non-empty for "
+                             f"N={n_units}, got {frac_exc!r}")
+        if not 0 < dt <= tau:
+            raise ValueError(f"tau, dt must be 0 < dt <= tau, got {(tau, dt)!r}")
+        check_positive_real(sigma_rec, "sigma_rec", allow_zero=True)
+        check_choice(noise_scaling, ("song", "authors"), "noise_scaling")
+        check_positive_real(spectral_radius, "spectral_radius")
+        check_positive_real(h0_std, "h0_std", allow_zero=True)
         self.n_inputs, self.n_units, self.n_outputs, self.n_exc = n_inputs, n_units, n_outputs, n_exc
         self.n_inh = n_units - n_exc
         self.tau, self.dt, self.alpha = float(tau), float(dt), float(dt / tau)

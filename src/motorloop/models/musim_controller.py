@@ -39,6 +39,8 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from motorloop.validation import check_integer
+
 __all__ = [
     "CRITIC_KINDS",
     "FeedForwardQ",
@@ -52,12 +54,6 @@ __all__ = [
 
 CRITIC_KINDS = ("rnn", "feedforward")
 _LOG2 = math.log(2.0)
-
-
-def _check_size(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ValueError(f"{name} must be an int >= 1, got {value!r}")
-    return value
 
 
 def _init_linear(layer: nn.Linear, gen: torch.Generator) -> None:
@@ -131,7 +127,7 @@ class MuSimPolicy(nn.Module):
         super().__init__()
         for name, value in (("n_obs", n_obs), ("n_actions", n_actions), ("n_ff", n_ff),
                             ("n_rnn", n_rnn)):
-            _check_size(name, value)
+            check_integer(value, name, 1)
         if not log_std_min < log_std_max:
             raise ValueError(f"need log_std_min < log_std_max, got {log_std_min}, {log_std_max}")
         low = torch.as_tensor(action_low, dtype=torch.float32).expand(n_actions).clone()
@@ -293,7 +289,7 @@ class TwinCritic(nn.Module):
                  seed: int = 0):
         super().__init__()
         for name, value in (("n_obs", n_obs), ("n_actions", n_actions), ("hidden", hidden)):
-            _check_size(name, value)
+            check_integer(value, name, 1)
         if kind not in CRITIC_KINDS:
             raise ValueError(f"critic kind must be one of {CRITIC_KINDS}, got {kind!r}")
         self.kind = kind

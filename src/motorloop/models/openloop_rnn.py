@@ -28,12 +28,9 @@ import math
 import torch
 from torch import nn
 
+from motorloop.validation import check_integer, check_positive_real, check_real
+
 __all__ = ["OpenLoopRNN"]
-
-
-def _check(name: str, value, minimum) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= minimum:
-        raise ValueError(f"{name} must be a number >= {minimum}, got {value!r}")
 
 
 class OpenLoopRNN(nn.Module):
@@ -60,11 +57,9 @@ class OpenLoopRNN(nn.Module):
         super().__init__()
         for name, value in (("n_inputs", n_inputs), ("n_hidden", n_hidden),
                             ("n_outputs", n_outputs)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ValueError(f"{name} must be an int >= 1, got {value!r}")
-        if isinstance(alpha, bool) or not isinstance(alpha, (int, float)) or not 0 < alpha <= 1:
-            raise ValueError(f"alpha (dt / tau) must be in (0, 1], got {alpha!r}")
-        _check("gain", gain, 0)
+            check_integer(value, name, 1)
+        check_real(alpha, "alpha (dt / tau)", 0, 1, exclusive_minimum=True)
+        check_positive_real(gain, "gain", allow_zero=True)
         self.n_inputs, self.n_hidden, self.n_outputs = n_inputs, n_hidden, n_outputs
         self.alpha, self.gain = float(alpha), float(gain)
         self.w_in = nn.Parameter(torch.empty(n_hidden, n_inputs))

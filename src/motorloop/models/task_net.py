@@ -10,6 +10,8 @@ from __future__ import annotations
 import torch
 from torch import nn
 
+from motorloop.validation import check_integer
+
 
 class TaskNet(nn.Module):
     """MLP ``n_inputs -> n_hidden (tanh) -> n_outputs``.
@@ -28,8 +30,7 @@ class TaskNet(nn.Module):
         super().__init__()
         for name, value in (("n_inputs", n_inputs), ("n_hidden", n_hidden),
                             ("n_outputs", n_outputs)):
-            if not (isinstance(value, int) and value >= 1):
-                raise ValueError(f"{name} must be an int >= 1, got {value!r}")
+            check_integer(value, name, 1)
         self.n_inputs, self.n_hidden, self.n_outputs = n_inputs, n_hidden, n_outputs
         # a private generator: the weights depend on the seed only, not on earlier draws
         generator = torch.Generator().manual_seed(int(seed))

@@ -17,6 +17,8 @@ import numpy as np
 import xarray as xr
 from scipy import signal
 
+from motorloop.validation import check_finite, check_positive_real
+
 __all__ = [
     "LiftCriteria",
     "LiftState",
@@ -69,16 +71,8 @@ def _trace(x, name: str) -> np.ndarray:
     arr = np.asarray(x, dtype=float)
     if arr.ndim != 1:
         raise ValueError(f"{name}: expected a 1-D trace (time,), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: contains NaN or infinite values")
+    check_finite(arr, name)
     return arr
-
-
-def _positive(value: float, name: str) -> float:
-    value = float(value)
-    if not np.isfinite(value) or value <= 0:
-        raise ValueError(f"{name} must be a positive finite number, got {value}")
-    return value
 
 
 def butter_lowpass_sos(fs: float = 150.0, cutoff_hz: float = 5.0, order: int = 4) -> np.ndarray:
@@ -98,8 +92,8 @@ def butter_lowpass_sos(fs: float = 150.0, cutoff_hz: float = 5.0, order: int = 4
     numpy.ndarray
         Array of shape (n_sections, 6), as `scipy.signal.butter(..., output="sos")` returns it.
     """
-    fs = _positive(fs, "fs")
-    cutoff_hz = _positive(cutoff_hz, "cutoff_hz")
+    fs = check_positive_real(fs, "fs")
+    cutoff_hz = check_positive_real(cutoff_hz, "cutoff_hz")
     if cutoff_hz >= fs / 2:
         raise ValueError(f"cutoff_hz={cutoff_hz} must be below the Nyquist frequency {fs / 2}")
     if int(order) != order or order < 1:
@@ -226,8 +220,8 @@ def peak_roll(
         Sample of the peak (the first, on ties) and the state, max |roll| in degrees.
     """
     r = _trace(roll_deg, name)
-    fs = _positive(fs, "fs")
-    window_s = _positive(window_s, "window_s")
+    fs = check_positive_real(fs, "fs")
+    window_s = check_positive_real(window_s, "window_s")
     if int(onset) != onset or not 0 <= onset < r.size:
         raise ValueError(f"{name}: onset {onset} is not a sample index of a {r.size}-sample trace")
     last = int(onset) + _window_samples(fs, window_s)

@@ -16,6 +16,8 @@ from typing import NamedTuple
 import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 
+from motorloop.validation import check_finite
+
 __all__ = ["TreeletTransform", "TreeletTree", "treelet_decomposition"]
 
 
@@ -52,8 +54,7 @@ def _check_covariance(cov) -> np.ndarray:
         raise ValueError(f"cov: expected a square (p, p) matrix, got shape {c.shape}")
     if c.shape[0] < 2:
         raise ValueError(f"cov: the treelet transform needs at least 2 variables, got {c.shape[0]}")
-    if not np.all(np.isfinite(c)):
-        raise ValueError("cov: contains NaN or infinite values")
+    check_finite(c, "cov")
     if not np.allclose(c, c.T, rtol=1e-10, atol=1e-12 * max(1.0, np.abs(c).max())):
         raise ValueError("cov: matrix is not symmetric")
     zero = np.flatnonzero(np.diag(c) <= 0)
@@ -139,8 +140,7 @@ def _check_data(x, name: str, n_features: int | None = None) -> np.ndarray:
     arr = np.asarray(x, dtype=float)
     if arr.ndim != 2:
         raise ValueError(f"{name}: expected shape (sample, feature), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name}: contains NaN or infinite values")
+    check_finite(arr, name)
     if n_features is not None and arr.shape[1] != n_features:
         raise ValueError(f"{name}: expected {n_features} features, got {arr.shape[1]}")
     return arr

@@ -24,7 +24,7 @@ Definitions (SPEC P1, "Analyses and statistics"):
   computed, with ``p_min`` beside it, and print it with :func:`p_text` (``"< 0.0002"``).
 
 The helpers ``check_dataarray``, ``as_sample`` and ``make_rng`` validate inputs for the whole
-``motorloop.stats`` package.
+``motorloop.stats`` package (with the scalar checks of :mod:`motorloop.validation`).
 """
 
 from __future__ import annotations
@@ -33,6 +33,8 @@ from collections.abc import Hashable
 
 import numpy as np
 import xarray as xr
+
+from motorloop.validation import check_integer, check_real, check_real_array, check_seed
 
 __all__ = ["bootstrap_mean", "bootstrap_p_value", "p_resolution", "p_text", "paired_bootstrap",
            "unpaired_bootstrap"]
@@ -47,49 +49,16 @@ _P_DEFINITION = (
 
 
 def make_rng(seed) -> np.random.Generator:
-    """Return a Generator from an explicit seed.
-
-    Parameters
-    ----------
-    seed : int, numpy.random.SeedSequence or numpy.random.Generator
-        A Generator is used as is (its state advances).
-
-    Raises
-    ------
-    ValueError
-        If ``seed`` is None or a bool: every random draw needs an explicit seed.
-    TypeError
-        If ``seed`` is of another type.
+    """Return a Generator from an explicit seed: an int, a numpy ``SeedSequence``, or a
+    ``Generator``, used as is (its state advances); anything else raises as
+    :func:`motorloop.validation.check_seed` does.
     """
-    if seed is None or isinstance(seed, bool):
-        raise ValueError("seed must be an int or a numpy Generator (an explicit seed), got "
-                         f"{seed!r}")
-    if isinstance(seed, (int, np.integer, np.random.SeedSequence, np.random.Generator)):
-        return np.random.default_rng(seed)
-    raise TypeError(f"seed must be an int or a numpy Generator, got {type(seed).__name__}")
-
-
-def check_positive_int(value, name: str, minimum: int = 1) -> int:
-    """Return ``value`` as int if it is an integer >= ``minimum``, else raise ValueError."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
+    return np.random.default_rng(check_seed(seed, "seed", generators=True))
 
 
 def check_level(value, name: str) -> float:
     """Return ``value`` as float if it lies strictly between 0 and 1, else raise ValueError."""
-    if isinstance(value, bool) or not np.isscalar(value) or not 0.0 < float(value) < 1.0:
-        raise ValueError(f"{name} must be a number strictly between 0 and 1, got {value!r}")
-    return float(value)
-
-
-def _check_finite_numbers(values: np.ndarray, name: str) -> None:
-    if values.dtype == bool or not np.issubdtype(values.dtype, np.number):
-        raise ValueError(f"{name} must hold real numbers, got dtype {values.dtype}")
-    if np.iscomplexobj(values):
-        raise ValueError(f"{name} must hold real numbers, got complex values")
-    if not np.all(np.isfinite(values)):
-        raise ValueError(f"{name} contains NaN or infinite values")
+    return check_real(value, name, 0, 1, exclusive_minimum=True, exclusive_maximum=True)
 
 
 def check_dataarray(da, name: str, dims: tuple[Hashable, ...], min_sizes: tuple[int, ...]) -> None:
@@ -125,7 +94,7 @@ def check_dataarray(da, name: str, dims: tuple[Hashable, ...], min_sizes: tuple[
     empty = [d for d in da.dims if da.sizes[d] == 0]
     if empty:
         raise ValueError(f"{name} has empty dimension(s) {empty}")
-    _check_finite_numbers(np.asarray(da.values), name)
+    check_real_array(np.asarray(da.values), name)
 
 
 def as_sample(x, name: str, min_size: int) -> np.ndarray:
@@ -145,12 +114,12 @@ def as_sample(x, name: str, min_size: int) -> np.ndarray:
         raise ValueError(f"{name} must be 1-D, got shape {arr.shape}")
     if arr.size < min_size:
         raise ValueError(f"{name} needs at least {min_size} values, got {arr.size}")
-    _check_finite_numbers(arr, name)
+    check_real_array(arr, name)
     return arr.astype(float)
 
 
 def _check_options(n_boot, confidence_level) -> tuple[int, float]:
-    return check_positive_int(n_boot, "n_boot"), check_level(confidence_level, "confidence_level")
+    return check_integer(n_boot, "n_boot", 1), check_level(confidence_level, "confidence_level")
 
 
 def _check_reference_dims(values: xr.DataArray, reference: xr.DataArray) -> None:
@@ -206,8 +175,8 @@ def bootstrap_p_value(boot_delta: np.ndarray, observed: np.ndarray) -> np.ndarra
                          f"{boot_delta.shape} for observed {observed.shape}")
     if boot_delta.shape[-1] == 0:
         raise ValueError("boot_delta needs at least one bootstrap value")
-    _check_finite_numbers(boot_delta, "boot_delta")
-    _check_finite_numbers(observed, "observed")
+    check_real_array(boot_delta, "boot_delta")
+    check_real_array(observed, "observed")
     opposite = np.mean(boot_delta * np.sign(observed)[..., None] <= 0.0, axis=-1)
     return np.minimum(2.0 * opposite, 1.0)
 
@@ -226,7 +195,7 @@ def p_resolution(n_boot: int) -> float:
         ``min(1, 2 / n_boot)``: one resample on the other side gives p = 2 / n_boot, so a p below
         it (p = 0) says only that p < 2 / n_boot.
     """
-    return min(1.0, 2.0 / check_positive_int(n_boot, "n_boot"))
+    return min(1.0, 2.0 / check_integer(n_boot, "n_boot", 1))
 
 
 def p_text(p: xr.DataArray, p_min: float) -> xr.DataArray:

@@ -27,13 +27,8 @@ import xarray as xr
 from scipy import stats
 from statsmodels.stats.multitest import multipletests
 
-from motorloop.stats.bootstrap import (
-    as_sample,
-    check_dataarray,
-    check_level,
-    check_positive_int,
-    make_rng,
-)
+from motorloop.stats.bootstrap import as_sample, check_dataarray, check_level, make_rng
+from motorloop.validation import check_integer
 
 __all__ = [
     "anderson_darling",
@@ -68,8 +63,8 @@ def iman_davenport(chi2, n_blocks: int, n_treatments: int) -> tuple[np.ndarray, 
         degrees of freedom under the null; ``F = inf`` and ``p = 0`` at the maximum
         ``chi2 = N (k - 1)`` (identical rankings in every block).
     """
-    n = check_positive_int(n_blocks, "n_blocks", 2)
-    k = check_positive_int(n_treatments, "n_treatments", 2)
+    n = check_integer(n_blocks, "n_blocks", 2)
+    k = check_integer(n_treatments, "n_treatments", 2)
     chi2 = np.asarray(chi2, dtype=float)
     if not np.all(np.isfinite(chi2)) or np.any(chi2 < 0):
         raise ValueError("chi2 must be finite and non-negative")
@@ -280,7 +275,7 @@ def anderson_darling(samples, *, n_resamples: int = 9999, seed) -> xr.Dataset:
     """
     named = _named_samples(samples, 2, 2)
     _check_distinct(named, "Anderson-Darling")
-    n_resamples = check_positive_int(n_resamples, "n_resamples")
+    n_resamples = check_integer(n_resamples, "n_resamples", 1)
     method = stats.PermutationMethod(n_resamples=n_resamples, rng=make_rng(seed))
     res = stats.anderson_ksamp(list(named.values()), variant="midrank", method=method)
     ds = xr.Dataset({"statistic": res.statistic, "p": res.pvalue, "n": _sizes(named)})
@@ -334,7 +329,7 @@ def anderson_darling_resampled(sample, target, *, n_repeats: int = 1000, seed) -
         raise ValueError(f"sample ({a.size} values) must be at least as long as target "
                          f"({b.size}): the larger sample is resampled to the smaller's size")
     _check_distinct({"sample": a, "target": b}, "Anderson-Darling")
-    n_repeats = check_positive_int(n_repeats, "n_repeats")
+    n_repeats = check_integer(n_repeats, "n_repeats", 1)
     rng = make_rng(seed)
     draws = rng.choice(a, size=(n_repeats, b.size), replace=True)
     results = np.array([_ad_tabulated(d, b) if np.ptp(np.r_[d, b]) > 0 else (np.nan, np.nan)
@@ -391,7 +386,7 @@ def weibull_goodness_of_fit(x, *, n_mc_samples: int = 9999, seed) -> xr.Dataset:
         ``n_mc_samples`` or a missing seed.
     """
     arr = _positive_sample(x)
-    n_mc_samples = check_positive_int(n_mc_samples, "n_mc_samples")
+    n_mc_samples = check_integer(n_mc_samples, "n_mc_samples", 1)
     res = stats.goodness_of_fit(stats.weibull_min, arr, known_params={"loc": 0}, statistic="ad",
                                 n_mc_samples=n_mc_samples, rng=make_rng(seed))
     ds = xr.Dataset({"shape": float(res.fit_result.params.c),

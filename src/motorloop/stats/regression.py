@@ -14,29 +14,10 @@ import xarray as xr
 from sklearn.linear_model import LinearRegression, RANSACRegressor
 from sklearn.metrics import r2_score
 
-from motorloop.stats.bootstrap import as_sample, check_positive_int
+from motorloop.stats.bootstrap import as_sample
+from motorloop.validation import check_integer, check_positive_real, check_seed
 
 __all__ = ["ransac_line"]
-
-
-def _check_seed_int(seed) -> int:
-    # scikit-learn takes an int or a legacy RandomState, not a numpy Generator.
-    if seed is None or isinstance(seed, bool):
-        raise ValueError(f"seed must be an int (an explicit seed), got {seed!r}")
-    if not isinstance(seed, (int, np.integer)):
-        raise TypeError(f"seed must be an int (scikit-learn random_state), got "
-                        f"{type(seed).__name__}")
-    return int(seed)
-
-
-def _check_threshold(residual_threshold) -> float | None:
-    if residual_threshold is None:
-        return None
-    if isinstance(residual_threshold, bool) or not np.isscalar(residual_threshold) or not (
-            np.isfinite(residual_threshold) and residual_threshold > 0):
-        raise ValueError(f"residual_threshold must be a positive number or None, got "
-                         f"{residual_threshold!r}")
-    return float(residual_threshold)
 
 
 def ransac_line(x, y, *, seed: int, residual_threshold: float | None = None,
@@ -75,9 +56,12 @@ def ransac_line(x, y, *, seed: int, residual_threshold: float | None = None,
         raise ValueError(f"x and y must have the same length, got {xs.size} and {ys.size}")
     if np.ptp(xs) == 0:
         raise ValueError("x is constant: a line through it is undefined")
-    model = RANSACRegressor(LinearRegression(), residual_threshold=_check_threshold(
-        residual_threshold), max_trials=check_positive_int(max_trials, "max_trials"),
-        random_state=_check_seed_int(seed))
+    if residual_threshold is not None:
+        residual_threshold = check_positive_real(residual_threshold, "residual_threshold")
+    # scikit-learn takes an int or a legacy RandomState, not a numpy Generator
+    model = RANSACRegressor(LinearRegression(), residual_threshold=residual_threshold,
+                            max_trials=check_integer(max_trials, "max_trials", 1),
+                            random_state=check_seed(seed, "seed (scikit-learn random_state)"))
     model.fit(xs[:, None], ys)  # raises ValueError when no consensus set is found
     inlier = np.asarray(model.inlier_mask_, dtype=bool)
     predicted = model.predict(xs[:, None])

@@ -33,6 +33,7 @@ from motorloop.analysis.weibull import fit_weibull, fit_weibull_torch, weibull_k
 from motorloop.envs.lift import ACTION_DIM, OBS_DIM, LiftEnv
 from motorloop.models.dynamics import DynamicsModel, ReplayBuffer, mse_loss, prediction_distances
 from motorloop.train.mpc import lift_roll_cost, plan_action
+from motorloop.validation import check_integer
 
 __all__ = ["ARMS", "dtdm_objective", "run_adaptation", "run_trial", "trials_to_adapt"]
 
@@ -144,12 +145,6 @@ def _train(model, opt, buffer, n_updates, batch_size, gen, objective, since, ide
     return losses, mses
 
 
-def _check_int(name, value, low):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{name}: expected an integer >= {low}, got {value!r}")
-    return int(value)
-
-
 def run_adaptation(env: LiftEnv, priors: Sequence, *, com_pre: float = 0.0,
                    com_post: float = 0.08, n_warmup_trials: int = 20, n_pre_trials: int = 20,
                    n_post_trials: int = 40, episode_steps: int = 30, updates_per_trial: int = 50,
@@ -214,13 +209,13 @@ def run_adaptation(env: LiftEnv, priors: Sequence, *, com_pre: float = 0.0,
         ``lift_rate_post``; ``mean_abs_roll_pre_deg`` (last `adapt_window` pre-switch trials);
         coords ``phase`` and ``com_offset`` per trial; attrs with the seeds, sizes and W_i.
     """
-    n_warmup_trials = _check_int("n_warmup_trials", n_warmup_trials, 1)
-    n_pre_trials = _check_int("n_pre_trials", n_pre_trials, 1)
-    n_post_trials = _check_int("n_post_trials", n_post_trials, 1)
-    episode_steps = _check_int("episode_steps", episode_steps, 1)
-    updates_per_trial = _check_int("updates_per_trial", updates_per_trial, 1)
-    reference_trials = _check_int("reference_trials", reference_trials, 1)
-    adapt_window = _check_int("adapt_window", adapt_window, 1)
+    n_warmup_trials = check_integer(n_warmup_trials, "n_warmup_trials", 1)
+    n_pre_trials = check_integer(n_pre_trials, "n_pre_trials", 1)
+    n_post_trials = check_integer(n_post_trials, "n_post_trials", 1)
+    episode_steps = check_integer(episode_steps, "episode_steps", 1)
+    updates_per_trial = check_integer(updates_per_trial, "updates_per_trial", 1)
+    reference_trials = check_integer(reference_trials, "reference_trials", 1)
+    adapt_window = check_integer(adapt_window, "adapt_window", 1)
     arms = tuple(arms)
     if not arms or any(a not in ARMS for a in arms) or len(set(arms)) != len(arms):
         raise ValueError(f"arms: expected distinct names from {ARMS}, got {arms}")

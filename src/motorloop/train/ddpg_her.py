@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, fields
-from numbers import Real
 from typing import ClassVar
 
 import gymnasium
@@ -42,6 +41,7 @@ from torch import nn
 
 from motorloop.envs.lift import ACTION_DIM, OBS_DIM, OBS_NAMES, ROLL_INDEX, LiftEnv
 from motorloop.train.prior_policy import GaussianPolicy, evaluate_policy, summarise_priors
+from motorloop.validation import check_choice, check_integer, check_positive_real, check_real
 
 __all__ = [
     "GOAL_NAMES",
@@ -66,22 +66,6 @@ _OBJECT_X, _OBJECT_Y, _OBJECT_Z = _GOAL[:3]
 # come from.
 _STD_FLOOR = 0.01
 _GOAL_STRATEGIES = ("future", "final", "episode")
-
-
-def _check_int(name: str, value, low: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{name}: expected an integer >= {low}, got {value!r}")
-    return int(value)
-
-
-def _check_number(name: str, value, low: float, high: float | None = None,
-                  low_open: bool = True) -> float:
-    ok = isinstance(value, Real) and not isinstance(value, bool) and np.isfinite(value)
-    ok = ok and (value > low if low_open else value >= low) and (high is None or value <= high)
-    if not ok:
-        bounds = f"{'>' if low_open else '>='} {low}" + ("" if high is None else f" and <= {high}")
-        raise ValueError(f"ddpg_her.{name}: expected a number {bounds}, got {value!r}")
-    return float(value)
 
 
 @dataclass(frozen=True)
@@ -143,20 +127,19 @@ class DDPGHERSettings:
     def __post_init__(self):
         for name in ("total_timesteps", "learning_starts", "buffer_size", "batch_size",
                      "train_freq_episodes", "gradient_steps", "n_sampled_goal", "norm_episodes"):
-            _check_int(f"ddpg_her.{name}", getattr(self, name))
+            check_integer(getattr(self, name), f"ddpg_her.{name}", 1)
         for name in ("learning_rate", "distance_threshold_m", "roll_tolerance_deg",
                      "action_noise_std"):
-            _check_number(name, getattr(self, name), 0.0)
-        _check_number("gamma", self.gamma, 0.0, 1.0, low_open=False)
-        _check_number("tau", self.tau, 0.0, 1.0)
-        if self.goal_selection_strategy not in _GOAL_STRATEGIES:
-            raise ValueError(f"ddpg_her.goal_selection_strategy: expected one of "
-                             f"{list(_GOAL_STRATEGIES)}, got {self.goal_selection_strategy!r}")
+            check_positive_real(getattr(self, name), f"ddpg_her.{name}")
+        check_real(self.gamma, "ddpg_her.gamma", 0, 1)
+        check_real(self.tau, "ddpg_her.tau", 0, 1, exclusive_minimum=True)
+        check_choice(self.goal_selection_strategy, _GOAL_STRATEGIES,
+                     "ddpg_her.goal_selection_strategy")
         arch = self.net_arch
         if isinstance(arch, (str, bytes)) or not hasattr(arch, "__len__") or len(arch) < 1:
             raise ValueError(f"ddpg_her.net_arch: expected a list of layer widths, got {arch!r}")
         object.__setattr__(self, "net_arch",
-                           tuple(_check_int("ddpg_her.net_arch", width) for width in arch))
+                           tuple(check_integer(width, "ddpg_her.net_arch", 1) for width in arch))
 
     @classmethod
     def from_config(cls, mapping: dict) -> DDPGHERSettings:
@@ -216,7 +199,7 @@ class LiftGoalEnv(gymnasium.Env):
                  roll_tolerance: float):
         super().__init__()
         self.env = env
-        self.episode_steps = _check_int("episode_steps", episode_steps)
+        self.episode_steps = check_integer(episode_steps, "episode_steps", 1)
         self.distance_threshold = float(distance_threshold)
         self.roll_tolerance = float(roll_tolerance)
         self.observation_space = gymnasium.spaces.Dict(
@@ -271,12 +254,12 @@ def observation_stats(env: LiftEnv, n_episodes: int, episode_steps: int, seed: i
     tuple of numpy.ndarray, shape (OBS_DIM,)
         ``(mean, std)``.
     """
-    n_episodes = _check_int("n_episodes", n_episodes)
+    n_episodes = check_integer(n_episodes, "n_episodes", 1)
     rng = np.random.default_rng(seed)
     states = []
     for e in range(n_episodes):
         states.append(env.reset(seed=seed + e))
-        for _ in range(_check_int("episode_steps", episode_steps)):
+        for _ in range(check_integer(episode_steps, "episode_steps", 1)):
             states.append(env.step(rng.uniform(-1.0, 1.0, ACTION_DIM)))
     states = np.array(states)
     return states.mean(axis=0), np.maximum(states.std(axis=0), _STD_FLOOR)
@@ -435,7 +418,7 @@ def train_ddpg_her_prior(env: LiftEnv, settings: DDPGHERSettings, episode_steps:
         ``(prior, info)``: the `GaussianPolicy` and ``{"train_success_rate": goal success
         over the last 100 training episodes (with exploration noise)}``.
     """
-    episode_steps = _check_int("episode_steps", episode_steps)
+    episode_steps = check_integer(episode_steps, "episode_steps", 1)
     if settings.learning_starts < episode_steps:
         raise ValueError(f"ddpg_her.learning_starts: HER samples from finished episodes, so it "
                          f"must be >= episode_steps ({episode_steps}), got "

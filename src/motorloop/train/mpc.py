@@ -18,6 +18,7 @@ import numpy as np
 import torch
 
 from motorloop.envs.lift import OBS_NAMES, ROLL_INDEX
+from motorloop.validation import check_finite, check_integer, check_positive_real
 
 __all__ = ["Plan", "abs_roll_cost", "lift_roll_cost", "plan_action"]
 
@@ -54,8 +55,7 @@ def lift_roll_cost(target_z: float, lift_weight: float) -> Callable[[torch.Tenso
     lift_weight : float
         Weight of the height shortfall, >= 0.
     """
-    if not (np.isfinite(lift_weight) and lift_weight >= 0):
-        raise ValueError(f"lift_weight: expected a non-negative number, got {lift_weight}")
+    check_positive_real(lift_weight, "lift_weight", allow_zero=True)
     if not np.isfinite(target_z):
         raise ValueError(f"target_z: expected a finite height, got {target_z}")
 
@@ -64,12 +64,6 @@ def lift_roll_cost(target_z: float, lift_weight: float) -> Callable[[torch.Tenso
         return states[..., ROLL_INDEX].abs() + lift_weight * shortfall
 
     return cost
-
-
-def _positive_int(name: str, value) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"{name}: expected a positive integer, got {value!r}")
-    return int(value)
 
 
 @torch.no_grad()
@@ -102,8 +96,8 @@ def plan_action(model: Callable, priors: Sequence, obs, n_candidates: int = 500,
     -------
     Plan
     """
-    n_candidates = _positive_int("n_candidates", n_candidates)
-    horizon = _positive_int("horizon", horizon)
+    n_candidates = check_integer(n_candidates, "n_candidates", 1)
+    horizon = check_integer(horizon, "horizon", 1)
     if len(priors) < 1:
         raise ValueError("priors: need at least one prior policy")
     if n_candidates < len(priors):
@@ -111,8 +105,7 @@ def plan_action(model: Callable, priors: Sequence, obs, n_candidates: int = 500,
     state = torch.as_tensor(np.asarray(obs, dtype=np.float32))
     if state.ndim != 1:
         raise ValueError(f"obs: expected a 1-D state, got shape {tuple(state.shape)}")
-    if not bool(torch.isfinite(state).all()):
-        raise ValueError("obs: contains NaN or infinite values")
+    check_finite(state.numpy(), "obs")
     owner = torch.arange(n_candidates) % len(priors)
     groups = [torch.nonzero(owner == k).squeeze(1) for k in range(len(priors))]
     states = state.expand(n_candidates, -1).clone()

@@ -16,7 +16,6 @@ give the same network.
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -27,6 +26,7 @@ from sklearn.metrics import r2_score
 from motorloop.errors import InputError, dataclass_kwargs
 from motorloop.io import checkpoints
 from motorloop.models.openloop_rnn import OpenLoopRNN
+from motorloop.validation import check_integer, check_positive_real
 from motorloop.musim.cycling import SPLITS
 
 __all__ = ["CHECKPOINT_FORMAT", "OpenLoopSettings", "emg_r2", "fit_openloop", "load_openloop",
@@ -76,18 +76,12 @@ class OpenLoopSettings:
     def __post_init__(self):
         for name, minimum in (("n_hidden", 1), ("n_iterations", 1), ("seed", 0),
                               ("log_every", 1)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-                raise ValueError(f"openloop.{name} must be an int >= {minimum}, got {value!r}")
+            check_integer(getattr(self, name), f"openloop.{name}", minimum)
         for name, positive in (("tau_ms", True), ("gain", False), ("lr", True),
                                ("l2_weight", False), ("rate_weight", False)):
-            value = getattr(self, name)
-            if not (_is_number(value) and (value > 0 if positive else value >= 0)):
-                raise ValueError(f"openloop.{name} must be a number {'>' if positive else '>='} "
-                                 f"0, got {value!r}")
-        if self.grad_clip is not None and not (_is_number(self.grad_clip) and self.grad_clip > 0):
-            raise ValueError(f"openloop.grad_clip must be a number > 0 or None, got "
-                             f"{self.grad_clip!r}")
+            check_positive_real(getattr(self, name), f"openloop.{name}", allow_zero=not positive)
+        if self.grad_clip is not None:  # None: no clipping
+            check_positive_real(self.grad_clip, "openloop.grad_clip")
 
     @classmethod
     def from_mapping(cls, block, source="config", prefix="musim.openloop"):
@@ -106,10 +100,6 @@ class OpenLoopSettings:
             raise ValueError(f"openloop.tau_ms ({self.tau_ms}) must be at least the recordings' "
                              f"bin ({dt_s * 1000.0:g} ms)")
         return ratio
-
-
-def _is_number(value) -> bool:
-    return not isinstance(value, bool) and isinstance(value, (int, float)) and math.isfinite(value)
 
 
 def speed_inputs(speeds_hz, n_time: int) -> torch.Tensor:

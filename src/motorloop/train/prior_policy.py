@@ -19,6 +19,7 @@ import xarray as xr
 from torch import nn
 
 from motorloop.envs.lift import ACTION_DIM, OBS_DIM, OBS_NAMES, LiftEnv
+from motorloop.validation import check_integer, check_positive_real, check_real
 
 __all__ = [
     "GaussianPolicy",
@@ -107,12 +108,6 @@ def scripted_action(obs, grasp_offset: float, half_size, lift_target_z: float) -
     return np.clip(a, -1.0, 1.0)
 
 
-def _check_count(name: str, value, low: int = 1) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{name}: expected an integer >= {low}, got {value!r}")
-    return int(value)
-
-
 def collect_demonstrations(env: LiftEnv, grasp_offset: float, n_episodes: int,
                            episode_steps: int, noise_std: float, seed: int,
                            foreign_fraction: float = 0.3) -> xr.Dataset:
@@ -144,12 +139,10 @@ def collect_demonstrations(env: LiftEnv, grasp_offset: float, n_episodes: int,
         clipped), ``train`` (episode, step: used for cloning), ``grasp_offset`` and ``lifted``
         (episode).
     """
-    n_episodes = _check_count("n_episodes", n_episodes)
-    episode_steps = _check_count("episode_steps", episode_steps)
-    if not (np.isfinite(noise_std) and noise_std >= 0):
-        raise ValueError(f"noise_std: expected a non-negative number, got {noise_std}")
-    if not 0 <= foreign_fraction <= 1:
-        raise ValueError(f"foreign_fraction: expected a number in [0, 1], got {foreign_fraction}")
+    n_episodes = check_integer(n_episodes, "n_episodes", 1)
+    episode_steps = check_integer(episode_steps, "episode_steps", 1)
+    check_positive_real(noise_std, "noise_std", allow_zero=True)
+    check_real(foreign_fraction, "foreign_fraction", 0, 1)
     rng = np.random.default_rng(seed)
     half = env.block.half_size
     target_z = env.target_z
@@ -268,8 +261,8 @@ def fit_prior_policy(demos: xr.Dataset, n_steps: int, batch_size: int = 256, lr:
     GaussianPolicy
         In eval mode; ``attrs``-like metadata in ``policy.info`` (final negative log-likelihood).
     """
-    n_steps = _check_count("n_steps", n_steps)
-    batch_size = _check_count("batch_size", batch_size)
+    n_steps = check_integer(n_steps, "n_steps", 1)
+    batch_size = check_integer(batch_size, "batch_size", 1)
     keep = (demos["train"].values.reshape(-1) if "train" in demos
             else np.ones(demos["obs"].shape[0] * demos["obs"].shape[1], dtype=bool))
     obs = torch.as_tensor(demos["obs"].values.reshape(-1, OBS_DIM)[keep], dtype=torch.float32)
@@ -317,8 +310,8 @@ def evaluate_policy(env: LiftEnv, policy: GaussianPolicy, n_episodes: int, episo
         ``lifted`` and ``max_abs_roll`` (rad) per episode, ``roll`` (episode, step);
         ``attrs["success_rate"]``.
     """
-    n_episodes = _check_count("n_episodes", n_episodes)
-    episode_steps = _check_count("episode_steps", episode_steps)
+    n_episodes = check_integer(n_episodes, "n_episodes", 1)
+    episode_steps = check_integer(episode_steps, "episode_steps", 1)
     gen = torch.Generator().manual_seed(seed)
     lifted = np.zeros(n_episodes, dtype=bool)
     roll = np.zeros((n_episodes, episode_steps))

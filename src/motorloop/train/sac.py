@@ -68,7 +68,6 @@ import os
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass
-from numbers import Real
 from pathlib import Path
 
 import numpy as np
@@ -79,6 +78,7 @@ from motorloop.errors import InputError, dataclass_kwargs
 from motorloop.io import checkpoints
 from motorloop.models.musim_controller import CRITIC_KINDS, MuSimPolicy, PolicyOutput, TwinCritic
 from motorloop.train.musim_rollout import Episode, kinematic_mse, run_episodes, simulate
+from motorloop.validation import check_choice, check_integer, check_positive_real, check_real
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -115,14 +115,6 @@ KEEP = ("last", "best")
 CRITIC_INPUTS = ("observation", "state")
 _UPDATE_KEYS = ("loss_critic", "loss_policy", "loss_temperature", "entropy", "reg_weights",
                 "reg_rates", "reg_dynamics", "loss_nusim")
-
-
-def _is_int(value) -> bool:
-    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value)
 
 
 @dataclass(frozen=True)
@@ -228,50 +220,38 @@ class SACSettings:
 
     def __post_init__(self):
         for name in ("n_rounds", "eval_every", "seed"):
-            if not (_is_int(getattr(self, name)) and getattr(self, name) >= 0):
-                raise ValueError(f"sac.{name} must be an int >= 0, got {getattr(self, name)!r}")
+            check_integer(getattr(self, name), f"sac.{name}", 0)
         for name in ("n_envs", "updates_per_round", "batch_episodes", "buffer_episodes", "n_ff",
                      "n_rnn", "critic_hidden", "checkpoint_every", "log_every",
                      "delay_ramp_rounds"):
-            if not (_is_int(getattr(self, name)) and getattr(self, name) >= 1):
-                raise ValueError(f"sac.{name} must be an int >= 1, got {getattr(self, name)!r}")
-        ramp = self.delay_ramp_start
-        if ramp is not None and not (_is_int(ramp) and ramp >= 0):
-            raise ValueError(f"sac.delay_ramp_start must be an int >= 0 or None, got {ramp!r}")
+            check_integer(getattr(self, name), f"sac.{name}", 1)
+        # None (the defaults) switches the curriculum off and starts updating after one batch
+        if self.delay_ramp_start is not None:
+            check_integer(self.delay_ramp_start, "sac.delay_ramp_start", 0)
         start = self.start_episodes
-        if start is not None and not (_is_int(start) and start >= self.batch_episodes):
-            raise ValueError(f"sac.start_episodes must be an int >= batch_episodes "
-                             f"({self.batch_episodes}) or None, got {start!r}")
+        if start is not None:
+            check_integer(start, "sac.start_episodes (at least batch_episodes)",
+                          self.batch_episodes)
         if self.buffer_episodes < (start or self.batch_episodes):
             raise ValueError(f"sac.buffer_episodes ({self.buffer_episodes}) must hold at least "
                              f"start_episodes/batch_episodes")
-        for name, lo, hi in (("gamma", 0.0, 1.0), ("tau", 0.0, 1.0)):
-            v = getattr(self, name)
-            if not (_is_number(v) and lo <= v <= hi and (name != "tau" or v > 0)):
-                raise ValueError(f"sac.{name} must be a number in "
-                                 f"{'(0, 1]' if name == 'tau' else '[0, 1]'}, got {v!r}")
+        check_real(self.gamma, "sac.gamma", 0, 1)
+        check_real(self.tau, "sac.tau", 0, 1, exclusive_minimum=True)
         for name in ("lr", "init_temperature"):
-            if not (_is_number(getattr(self, name)) and getattr(self, name) > 0):
-                raise ValueError(f"sac.{name} must be a number > 0, got {getattr(self, name)!r}")
+            check_positive_real(getattr(self, name), f"sac.{name}")
         for name in ("l2_weight", "rate_weight", "dynamics_weight", "nusim_weight"):
-            if not (_is_number(getattr(self, name)) and getattr(self, name) >= 0):
-                raise ValueError(f"sac.{name} must be a number >= 0, got {getattr(self, name)!r}")
-        if self.grad_clip is not None and not (_is_number(self.grad_clip) and self.grad_clip > 0):
-            raise ValueError(f"sac.grad_clip must be a number > 0 or None, got {self.grad_clip!r}")
-        if self.target_entropy is not None and not _is_number(self.target_entropy):
-            raise ValueError(f"sac.target_entropy must be a number or None, got "
-                             f"{self.target_entropy!r}")
-        if self.keep not in KEEP:
-            raise ValueError(f"sac.keep must be one of {KEEP}, got {self.keep!r}")
+            check_positive_real(getattr(self, name), f"sac.{name}", allow_zero=True)
+        if self.grad_clip is not None:
+            check_positive_real(self.grad_clip, "sac.grad_clip")
+        if self.target_entropy is not None:
+            check_real(self.target_entropy, "sac.target_entropy")
+        check_choice(self.keep, KEEP, "sac.keep")
         if self.keep == "best" and not self.eval_every:
             raise ValueError("sac.keep: best needs evaluations (sac.eval_every >= 1)")
-        if self.critic_input not in CRITIC_INPUTS:
-            raise ValueError(f"sac.critic_input must be one of {CRITIC_INPUTS}, got "
-                             f"{self.critic_input!r}")
-        if self.critic not in CRITIC_KINDS:
-            raise ValueError(f"sac.critic must be one of {CRITIC_KINDS}, got {self.critic!r}")
-        if not (_is_number(self.log_std_min) and _is_number(self.log_std_max)
-                and self.log_std_min < self.log_std_max):
+        check_choice(self.critic_input, CRITIC_INPUTS, "sac.critic_input")
+        check_choice(self.critic, CRITIC_KINDS, "sac.critic")
+        if not (check_real(self.log_std_min, "sac.log_std_min")
+                < check_real(self.log_std_max, "sac.log_std_max")):
             raise ValueError(f"sac.log_std_min < log_std_max needed, got {self.log_std_min}, "
                              f"{self.log_std_max}")
 
@@ -337,9 +317,7 @@ class EpisodeReplay:
     """
 
     def __init__(self, capacity: int, keep_states: bool = False):
-        if not (_is_int(capacity) and capacity >= 1):
-            raise ValueError(f"capacity must be an int >= 1, got {capacity!r}")
-        self.capacity = int(capacity)
+        self.capacity = check_integer(capacity, "capacity", 1)
         self.keep_states = bool(keep_states)
         self.episodes: list[Episode] = []
         self.position = 0  # slot the next episode is written to once the buffer is full

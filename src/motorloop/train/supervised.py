@@ -22,7 +22,6 @@ optimiser and the batch counter.
 from __future__ import annotations
 
 import logging
-import math
 import os
 import time
 from collections.abc import Callable
@@ -36,6 +35,7 @@ import xarray as xr
 from motorloop.io import checkpoints
 from motorloop.models.controller import Controller, Rollout
 from motorloop.tasks.reaching import ReachBatch
+from motorloop.validation import check_integer, check_positive_real
 
 log = logging.getLogger("motorloop")
 
@@ -56,8 +56,7 @@ class LossWeights:
 
     def __post_init__(self):
         for name, value in asdict(self).items():
-            if not (isinstance(value, (int, float)) and value >= 0 and math.isfinite(value)):
-                raise ValueError(f"loss weight {name} must be a finite number >= 0, got {value!r}")
+            check_positive_real(value, f"loss weight {name}", allow_zero=True)
 
 
 @dataclass(frozen=True)
@@ -146,14 +145,11 @@ class TrainOptions:
     log_every: int = 10
 
     def __post_init__(self):
-        if not (isinstance(self.n_batches, int) and self.n_batches >= 0):
-            raise ValueError(f"n_batches must be an int >= 0, got {self.n_batches!r}")
+        check_integer(self.n_batches, "n_batches", 0)
         for name in ("lr", "grad_clip"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
+            check_positive_real(getattr(self, name), name)
         for name in ("checkpoint_every", "log_every"):
-            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 1):
-                raise ValueError(f"{name} must be an int >= 1, got {getattr(self, name)!r}")
+            check_integer(getattr(self, name), name, 1)
 
 
 def trainable_parameters(controller: Controller, trainable) -> list[tuple[str, torch.nn.Parameter]]:
