@@ -208,13 +208,13 @@ def _step_params(config, **priors):
 
 
 def test_train_prior_policies_step_runs_ddpg_her_and_saves_loadable_priors(config, tmp_path):
+    from motorloop.dtdm.robot import load_priors
     from motorloop.steps.dtdm_robot import train_prior_policies
 
     outputs = SimpleNamespace(priors=str(tmp_path / "priors.pt"),
                               report=str(tmp_path / "priors.nc"))
     train_prior_policies([], outputs, _step_params(config, method="ddpg_her", ddpg_her=TINY))
-    states = torch.load(outputs.priors, weights_only=True)
-    assert [GaussianPolicy.from_state_dict(s).squash.item() for s in states] == [True, True]
+    assert [prior.squash.item() for prior in load_priors(outputs.priors)] == [True, True]
     report = xr.open_dataset(outputs.report)
     assert report.attrs["method"] == "DDPG + HER (stable-baselines3)"
     assert report.sizes["prior"] == 2
