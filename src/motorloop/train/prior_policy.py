@@ -210,8 +210,8 @@ class GaussianPolicy(nn.Module):
 
     @classmethod
     def from_state_dict(cls, state: dict) -> GaussianPolicy:
-        """Rebuild a policy saved with ``torch.save(policy.state_dict())`` (load it with
-        ``torch.load(path, weights_only=True)``); the layer widths are read from the weights.
+        """Rebuild a policy from its ``policy.state_dict()`` (as a checkpoint of
+        :mod:`motorloop.io.checkpoints` holds it); the layer widths are read from the weights.
         State dicts saved before ``squash`` existed load as unsquashed policies."""
         if "net.0.weight" not in state or "obs_mean" not in state:
             raise ValueError("state: not a GaussianPolicy state dict (net.0.weight, obs_mean "
