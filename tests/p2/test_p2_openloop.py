@@ -24,6 +24,7 @@ from motorloop.train.openloop import (
 
 SPEEDS = np.array([2.0, 2.5, 3.0, 3.5, 4.0])
 SPLITS = ["train", "interpolated", "train", "train", "extrapolated"]
+ORDER = ("train", "interpolated", "extrapolated")
 DT = 0.01
 
 
@@ -37,7 +38,7 @@ def _sinusoids(speeds=SPEEDS, n_time=60):
 def test_the_network_learns_an_oscillation_whose_frequency_the_speed_sets():
     emg = _sinusoids()
     settings = OpenLoopSettings(n_hidden=32, n_iterations=150, lr=1e-2, log_every=50)
-    model, curves = fit_openloop(SPEEDS, emg, SPLITS, DT, settings)
+    model, curves = fit_openloop(SPEEDS, emg, SPLITS, DT, settings, ORDER)
     r2 = emg_r2(run_openloop(model, SPEEDS, emg.shape[1])[0], emg)
     train = np.asarray(SPLITS) == "train"
     assert (r2[train] > 0.9).all()
@@ -45,6 +46,7 @@ def test_the_network_learns_an_oscillation_whose_frequency_the_speed_sets():
     np.testing.assert_allclose(curves.emg_r2.sel(split="train").values[-1], r2[train].mean())
     assert curves.emg_mse.values[-1] < 0.05 * curves.emg_mse.values[0]
     assert curves.iteration.values.tolist() == [0, 50, 100, 150]
+    assert curves.split.values.tolist() == list(ORDER)  # the given order, not the conditions'
 
 
 def test_emg_r2_is_one_for_a_copy_and_zero_for_each_channels_mean():
@@ -67,7 +69,7 @@ def test_the_units_are_leaky_integrators_of_their_input_from_rest():
 
 def _state(seed):
     settings = OpenLoopSettings(n_hidden=8, n_iterations=3, seed=seed)
-    model, _ = fit_openloop(SPEEDS, _sinusoids(n_time=20), SPLITS, DT, settings)
+    model, _ = fit_openloop(SPEEDS, _sinusoids(n_time=20), SPLITS, DT, settings, ORDER)
     return model.state_dict()
 
 
@@ -79,7 +81,7 @@ def test_the_same_seed_gives_the_same_weights_and_another_seed_others():
 
 def test_the_model_file_gives_back_the_same_network(tmp_path):
     settings = OpenLoopSettings(n_hidden=8, n_iterations=2, log_every=1)
-    model, curves = fit_openloop(SPEEDS, _sinusoids(n_time=20), SPLITS, DT, settings)
+    model, curves = fit_openloop(SPEEDS, _sinusoids(n_time=20), SPLITS, DT, settings, ORDER)
     save_openloop(tmp_path / "openloop.pt", model, settings, curves, {"session": "x"})
     loaded, state = load_openloop(tmp_path / "openloop.pt")
     np.testing.assert_array_equal(run_openloop(loaded, SPEEDS, 20)[1],

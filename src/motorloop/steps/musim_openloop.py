@@ -75,7 +75,7 @@ def train_openloop(inputs, outputs, params):
     except ValueError as exc:  # tau shorter than the recordings' bin
         raise InputError("config", "musim.openloop.tau_ms", str(exc)) from exc
     emg = recordings[_EMG].values
-    model, curves = fit_openloop(speeds, emg, splits, dt_s, settings)
+    model, curves = fit_openloop(speeds, emg, splits, dt_s, settings, SPLITS)
     predicted, rates = run_openloop(model, speeds, emg.shape[1])
     r2 = emg_r2(predicted, emg)
     ds = _activity(recordings, predicted, rates, r2, speeds, splits)

@@ -27,7 +27,6 @@ from motorloop.errors import InputError, dataclass_kwargs
 from motorloop.io import checkpoints
 from motorloop.models.openloop_rnn import OpenLoopRNN
 from motorloop.validation import check_integer, check_positive_real
-from motorloop.musim.cycling import SPLITS
 
 __all__ = ["CHECKPOINT_FORMAT", "OpenLoopSettings", "emg_r2", "fit_openloop", "load_openloop",
            "run_openloop", "save_openloop", "speed_inputs"]
@@ -140,8 +139,8 @@ def _loss_terms(model: OpenLoopRNN, inputs: torch.Tensor,
             "reg_rates": rates.square().mean()}
 
 
-def fit_openloop(speeds_hz, emg: np.ndarray, splits, dt_s: float,
-                 settings: OpenLoopSettings) -> tuple[OpenLoopRNN, xr.Dataset]:
+def fit_openloop(speeds_hz, emg: np.ndarray, splits, dt_s: float, settings: OpenLoopSettings,
+                 split_order) -> tuple[OpenLoopRNN, xr.Dataset]:
     """Fit the open-loop RNN to the EMG of the ``train`` conditions.
 
     Parameters
@@ -156,6 +155,9 @@ def fit_openloop(speeds_hz, emg: np.ndarray, splits, dt_s: float,
     dt_s : float
         The recordings' bin (s).
     settings : OpenLoopSettings
+    split_order : sequence of str
+        Every split name, in the order the curves list them (the task's, e.g.
+        :data:`motorloop.musim.cycling.SPLITS`); those no condition has are left out.
 
     Returns
     -------
@@ -179,7 +181,7 @@ def fit_openloop(speeds_hz, emg: np.ndarray, splits, dt_s: float,
     target = torch.as_tensor(emg[train], dtype=torch.float32)
     weights = {"emg_mse": 1.0, "reg_weights": settings.l2_weight,
                "reg_rates": settings.rate_weight}
-    names = [s for s in SPLITS if s in set(splits)]
+    names = [s for s in split_order if s in set(splits)]
     rows = []
     for step in range(settings.n_iterations + 1):
         terms = _loss_terms(model, inputs, target)
