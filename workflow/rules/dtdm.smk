@@ -212,11 +212,10 @@ rule relate_errors_to_betas:
 
 rule tabulate_dtdm_stats:
     input:
-        f"{P3}/behaviour/state_tests.nc",
-        f"{P3}/behaviour/error_weibulls.nc",
-        f"{P3}/betas/beta_weibulls.nc",
-        f"{P3}/relations.nc",
-        f"{P3}/betas/features.nc",
+        **P3_ARTIFACTS,
+        # data read by the step, so an edit of a paper value rewrites the table (a code
+        # version covers the Python source only)
+        paper_values=str(SRC / "dtdm" / "paper_values.yaml"),
     output:
         csv=report(f"{P3}/tables/stats.csv", caption="../report/dtdm_stats.rst",
                    category=P3_CATEGORY, subcategory="Tables", labels={"table": "stats"}),

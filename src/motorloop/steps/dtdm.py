@@ -1,15 +1,15 @@
 """Steps of the P3 stage (Mitchell et al. 2021): lift states, DTDM errors, beta deviations, figures.
 
-The science lives in :mod:`motorloop.dtdm.pipeline` and :mod:`motorloop.dtdm.figures`; each step
-reads its artifacts, calls them, logs what was excluded and why, and writes its outputs.
+The science lives in :mod:`motorloop.dtdm` (states, betas, relations, summary, figures); each
+step reads its artifacts, calls it, logs what was excluded and why, and writes its outputs.
 """
 
 from __future__ import annotations
 
+import functools
 import logging
 
 import numpy as np
-import xarray as xr
 
 from motorloop.errors import InputError
 from motorloop.io.artifacts import read_artifact, write_artifact, write_table
@@ -33,22 +33,9 @@ log = logging.getLogger("motorloop")
 
 
 def _design(params):
-    from motorloop.dtdm.pipeline import ConditionDesign
+    from motorloop.dtdm.conditions import condition_design
 
-    try:
-        return ConditionDesign.from_config(params["conditions"], params["block_trials"])
-    except ValueError as exc:
-        raise InputError("config", "dtdm.conditions", str(exc)) from exc
-
-
-def _checked(source, call, *args, **kwargs):
-    """Run a statistics call whose ValueError means the data cannot support it."""
-    try:
-        return call(*args, **kwargs)
-    except InputError:
-        raise
-    except ValueError as exc:
-        raise InputError(source, call.__name__, str(exc)) from exc
+    return condition_design(params["conditions"], params["block_trials"])
 
 
 # --------------------------------------------------------------------------- behaviour
@@ -56,7 +43,7 @@ def _checked(source, call, *args, **kwargs):
 
 def compute_lift_states(inputs, outputs, params):
     """Lift kinematics -> state per trial, and the per-subject counts of excluded trials."""
-    from motorloop.dtdm.pipeline import included_subjects, trial_states
+    from motorloop.dtdm.states import states_and_exclusions
     from motorloop.preprocess.kinematics import LiftCriteria
 
     lift = read_artifact(inputs[0], dims={"height_mm": ("trial", "sample"),
@@ -64,12 +51,9 @@ def compute_lift_states(inputs, outputs, params):
     filt = params["filter"]
     criteria = LiftCriteria(fs=filt["rate_hz"], cutoff_hz=filt["cutoff_hz"], order=filt["order"],
                             **params["lift"])
-    states, counts = trial_states(lift, criteria, _design(params), params["grasp"],
-                                  source=inputs[0])
-    reasons = included_subjects(counts, params["min_trials"]["prepost"],
-                                params["min_trials"]["rot"])
-    counts["excluded_because"] = reasons
-    counts["included"] = reasons == ""
+    states, counts = states_and_exclusions(lift, criteria, _design(params), params["grasp"],
+                                           params["min_trials"]["prepost"],
+                                           params["min_trials"]["rot"], source=inputs[0])
     for name in counts["subject"].values:
         c = counts.sel(subject=name)
         log.info("%s: %d trials, %d other grasp, %d without a detectable lift (excluded), "
@@ -89,49 +73,26 @@ def compute_lift_states(inputs, outputs, params):
 
 def compare_state_distributions(inputs, outputs, params):
     """State histograms per condition and Anderson-Darling tests of pre/post vs rot."""
-    from motorloop.dtdm.pipeline import state_histograms, state_samples
-    from motorloop.stats.rank_tests import anderson_darling, anderson_darling_resampled
+    from motorloop.dtdm.states import STATE_COMPARISONS, state_distribution_tests
 
     states = read_artifact(inputs[0], dims={"state_deg": ("trial",)})
-    design = _design(params)
-    seed, ad = params["seed"], params["anderson_darling"]
-    hist = state_histograms(states, design, params["histogram_bins"],
-                            seed_for(seed, "resampled_histograms"))
-    samples = state_samples(states)
-    tests = {}
-    for name, a, b in (("prepost_vs_rot", "prepost", "rot"), ("pre_vs_post", "pre", "post")):
-        tests[name] = _checked(inputs[0], anderson_darling, {a: samples[a], b: samples[b]},
-                               n_resamples=ad["n_resamples"], seed=seed_for(seed, name))
-        log.info("states %s: A2 = %.3f, p = %.4g (n = %d, %d)", name,
-                 float(tests[name]["statistic"]), float(tests[name]["p"]),
-                 samples[a].size, samples[b].size)
-    resampled = _checked(inputs[0], anderson_darling_resampled, samples["prepost"],
-                         samples["rot"], n_repeats=ad["n_repeats"],
-                         seed=seed_for(seed, "resampled_ad"))
+    ad = params["anderson_darling"]
+    out = state_distribution_tests(states, _design(params), params["histogram_bins"],
+                                   ad["n_resamples"], ad["n_repeats"],
+                                   functools.partial(seed_for, params["seed"]), source=inputs[0])
+    for name, _, _ in STATE_COMPARISONS:
+        t = out.sel(comparison=name)
+        log.info("states %s: A2 = %.3f, p = %.4g (n = %d, %d)", name, float(t["ad_statistic"]),
+                 float(t["ad_p"]), *(int(n) for n in t["ad_n"].values))
     log.info("states pre/post resampled to n = %d vs rot: median A2 = %.3f, median p = %.4g "
-             "(%d repeats)", samples["rot"].size, float(resampled["statistic_median"]),
-             float(resampled["p_tabulated_median"]), ad["n_repeats"])
-    out = hist.assign(
-        ad_statistic=("comparison", [float(t["statistic"]) for t in tests.values()]),
-        ad_p=("comparison", [float(t["p"]) for t in tests.values()]),
-        ad_n=(("comparison", "sample"), [t["n"].values for t in tests.values()]),
-        resampled_statistic=("repeat", resampled["statistic"].values),
-        resampled_statistic_median=resampled["statistic_median"],
-        resampled_p_median=resampled["p_tabulated_median"],
-    ).assign_coords(comparison=list(tests), sample=["first", "second"])
-    out.attrs.update(ad_method="k-sample Anderson-Darling (midrank), permutation p",
-                     resampled_method=resampled.attrs["method"])
+             "(%d repeats)", out.attrs["n_rotation"], float(out["resampled_statistic_median"]),
+             float(out["resampled_p_median"]), ad["n_repeats"])
     write_artifact(out, outputs[0], attrs_for("compare_state_distributions", params, inputs))
 
 
 def fit_error_distributions(inputs, outputs, params):
     """Distance distributions, Weibull fits (pooled and per subject), DTDM/TDM/CVaR errors."""
-    from motorloop.dtdm.pipeline import (
-        distance_histograms,
-        subject_error_distributions,
-        subsample,
-    )
-    from motorloop.stats.rank_tests import anderson_darling, weibull_goodness_of_fit
+    from motorloop.dtdm.states import error_distributions
 
     states = read_artifact(inputs[0], dims={"state_deg": ("trial",)})
     counts = read_artifact(inputs[1], dims={"included": ("subject",)})
@@ -139,38 +100,27 @@ def fit_error_distributions(inputs, outputs, params):
     skipped = [str(s) for s in counts["subject"].values[~counts["included"].values]]
     if skipped:
         log.warning("subjects left out (see %s): %s", inputs[1], ", ".join(skipped))
-    fits, distances = subject_error_distributions(states, subjects, params["cvar_alpha"])
-    hist = distance_histograms(distances, params["histogram_bins"])
-    rng = np.random.default_rng(seed_for(params["seed"], "distance_subsample"))
-    gof, most = params["weibull_gof"], params["max_test_samples"]
-    ideal, error = (subsample(d, most, rng) for d in distances["pooled"])
-    tests = [_checked("distances", weibull_goodness_of_fit, d, n_mc_samples=gof["n_mc_samples"],
-                      seed=seed_for(params["seed"], f"gof_{k}"))
-             for k, d in (("ideal", ideal), ("error", error))]
-    ad = _checked("distances", anderson_darling, {"error": error, "ideal": ideal},
-                  n_resamples=params["anderson_darling"]["n_resamples"],
-                  seed=seed_for(params["seed"], "distance_ad"))
-    for k, t in zip(("ideal", "error"), tests):
+    out = error_distributions(
+        states, subjects, cvar_alpha=params["cvar_alpha"],
+        histogram_bins=params["histogram_bins"],
+        n_mc_samples=params["weibull_gof"]["n_mc_samples"],
+        n_resamples=params["anderson_darling"]["n_resamples"],
+        max_test_samples=params["max_test_samples"],
+        seed_of=functools.partial(seed_for, params["seed"]))
+    for k in ("ideal", "error"):
+        f = out.sel(distribution=k)
         log.info("pooled W_%s: shape %.4f, scale %.4f (%d distances); AD goodness of fit on %d: "
-                 "A2 = %.3f, p = %.4g", k[0], float(fits["pooled_shape"].sel(distribution=k)),
-                 float(fits["pooled_scale"].sel(distribution=k)),
-                 int(fits["pooled_n_distances"].sel(distribution=k)), int(t["n"]),
-                 float(t["statistic"]), float(t["p"]))
+                 "A2 = %.3f, p = %.4g", k[0], float(f["pooled_shape"]), float(f["pooled_scale"]),
+                 int(f["pooled_n_distances"]), int(f["gof_n"]), float(f["gof_statistic"]),
+                 float(f["gof_p"]))
     log.info("error vs ideal distances: A2 = %.3f, p = %.4g (%d and %d distances)",
-             float(ad["statistic"]), float(ad["p"]), error.size, ideal.size)
+             float(out["distance_ad_statistic"]), float(out["distance_ad_p"]),
+             int(out["gof_n"].sel(distribution="error")),
+             int(out["gof_n"].sel(distribution="ideal")))
     for s in subjects:
-        f = fits.sel(subject=s)
+        f = out.sel(subject=s)
         log.info("%s: DTDM %.4f, TDM %.4f, CVaR %.4f", s, float(f["dtdm_error"]),
                  float(f["tdm_error"]), float(f["cvar_error"]))
-    out = xr.merge([fits, hist], combine_attrs="override").assign(
-        gof_statistic=("distribution", [float(t["statistic"]) for t in tests]),
-        gof_p=("distribution", [float(t["p"]) for t in tests]),
-        gof_n=("distribution", [int(t["n"]) for t in tests]),
-        gof_shape=("distribution", [float(t["shape"]) for t in tests]),
-        distance_ad_statistic=float(ad["statistic"]), distance_ad_p=float(ad["p"]),
-    )
-    out.attrs.update(fits.attrs, test_samples=f"at most {most} distances per set, drawn "
-                     "without replacement (seeded)")
     write_artifact(out, outputs[0], attrs_for("fit_error_distributions", params, inputs))
 
 
@@ -205,69 +155,52 @@ def ingest_beta_images(inputs, outputs, params):
     log.info("betas from images: %s", dict(betas.sizes))
 
 
-
 def transform_betas(inputs, outputs, params):
     """Betas -> treelet features (global and sensorimotor ROI sets) and PCA variance curves."""
-    from motorloop.dtdm.pipeline import (
-        BETA_DIMS,
-        check_betas,
-        pca_variance_curves,
-        roi_sets,
-        treelet_features,
-    )
+    from motorloop.dtdm.betas import BETA_DIMS, beta_features
 
     b = params["betas"]
     betas = read_artifact(inputs[0], dims={"beta": BETA_DIMS})["beta"]
-    betas = check_betas(betas, _design(params), b["n_fir_bins"], source=inputs[0])
-    sets, missing = roi_sets(betas["roi"].values, b["sensorimotor_structures"], source=inputs[0])
+    out, missing = beta_features(betas, _design(params), n_fir_bins=b["n_fir_bins"],
+                                 structures=b["sensorimotor_structures"],
+                                 n_features=b["n_features"], pca_fraction=b["pca_fraction"],
+                                 source=inputs[0])
     if missing:
         log.warning("sensorimotor structures without an ROI in %s: %s", inputs[0],
                     "; ".join(missing))
-    log.info("ROI sets: global %d ROIs, sensorimotor %d ROIs", len(sets["global"]),
-             len(sets["sensorimotor"]))
-    features = treelet_features(betas, sets, b["n_features"])
-    pca = pca_variance_curves(betas.sel(roi=sets["global"]), b["pca_fraction"])
-    needed = pca["n_pcs_for_fraction"].values
+    log.info("ROI sets: global %d ROIs, sensorimotor %d ROIs",
+             int(out["n_rois"].sel(roi_set="global")),
+             int(out["n_rois"].sel(roi_set="sensorimotor")))
     log.info("PCs for %.0f%% of the global variance per FIR bin: %s", 100 * b["pca_fraction"],
-             " ".join(map(str, needed)))
-    out = xr.merge([features, pca], combine_attrs="drop")
-    out.attrs.update(fraction=float(b["pca_fraction"]), basis=features.attrs["basis"],
-                     sensorimotor_rois="; ".join(sets["sensorimotor"]))
+             " ".join(map(str, out["n_pcs_for_fraction"].values)))
     write_artifact(out, outputs[0], attrs_for("transform_betas", params, inputs))
 
 
 def compare_beta_distributions(inputs, outputs, params):
     """Beta distances per FIR bin -> Weibulls, lift bins, t-tests, mean beta deviation."""
-    from motorloop.dtdm.pipeline import beta_distance_weibulls, beta_ttests, lift_bin_selection
+    from motorloop.dtdm.betas import beta_distance_comparison, lift_bin_selection
 
     b = params["betas"]
     features = read_artifact(inputs[0], dims={
         "features": ("roi_set", "subject", "run", "condition", "fir_bin", "feature")})
-    n_bins = features.sizes["fir_bin"]
-    bins = lift_bin_selection(n_bins, b["fir_bin_s"], b["pre_lift_onset_bin"],
-                              b["lift_onset_bin"], b["hrf"], b["hrf_microtime"],
-                              b["lift_threshold"], b["pre_lift_bins"])
-    lift = bins["fir_bin"].values[bins["is_lift_bin"].values]
+    bins = lift_bin_selection(features.sizes["fir_bin"], b["fir_bin_s"],
+                              b["pre_lift_onset_bin"], b["lift_onset_bin"], b["hrf"],
+                              b["hrf_microtime"], b["lift_threshold"], b["pre_lift_bins"])
     log.info("P(lift | bin): %s", " ".join(f"{v:.3f}" for v in bins["p_lift"].values))
     log.info("lift bins (P > %g): %s; pre-lift bins: %s", b["lift_threshold"],
-             lift.tolist(), list(b["pre_lift_bins"]))
-    weibulls = beta_distance_weibulls(features, _design(params))
-    tests = beta_ttests(weibulls["subject_mean"].sel(roi_set="global"), bins)
-    for name in tests["bin_set"].values:
-        t = tests.sel(bin_set=name)
-        log.info("W_i^b vs W_e^b, %s bins %s: t(%d) = %.3f, p = %.4g", name, str(t["bins"].values),
-                 int(t["df"]), float(t["t"]), float(t["p"]))
-    deviation = weibulls["deviation"].sel(fir_bin=lift).mean("fir_bin")
+             bins["fir_bin"].values[bins["is_lift_bin"].values].tolist(),
+             list(b["pre_lift_bins"]))
+    out = beta_distance_comparison(features, _design(params), bins)
+    for name in out["bin_set"].values:
+        t = out.sel(bin_set=name)
+        log.info("W_i^b vs W_e^b, %s bins %s: t(%d) = %.3f, p = %.4g", name,
+                 str(t["t_bins"].values), int(t["t_df"]), float(t["t_statistic"]),
+                 float(t["t_p"]))
+    deviation = out["mean_beta_deviation"]
     for s in deviation["subject"].values:
         log.info("%s: mean beta deviation %.4f (global), %.4f (sensorimotor)", s,
                  float(deviation.sel(roi_set="global", subject=s)),
                  float(deviation.sel(roi_set="sensorimotor", subject=s)))
-    out = xr.merge([weibulls, bins.drop_vars("time"),
-                    tests.rename({"t": "t_statistic", "p": "t_p", "df": "t_df", "bins": "t_bins"})],
-                   combine_attrs="drop")
-    out["mean_beta_deviation"] = deviation
-    out.attrs.update(weibulls.attrs, lift_bins=" ".join(map(str, lift)),
-                     t_test=tests.attrs["test"])
     write_artifact(out, outputs[0], attrs_for("compare_beta_distributions", params, inputs))
 
 
@@ -276,7 +209,7 @@ def compare_beta_distributions(inputs, outputs, params):
 
 def relate_errors_to_betas(inputs, outputs, params):
     """TDM, CVaR and DTDM errors against the mean beta deviation (RANSAC lines and R²)."""
-    from motorloop.dtdm.pipeline import error_relations, roi_set_relation
+    from motorloop.dtdm.relations import beta_relations
 
     errors = read_artifact(inputs[0], dims={"dtdm_error": ("subject",)})
     betas = read_artifact(inputs[1], dims={"mean_beta_deviation": ("roi_set", "subject")})
@@ -286,86 +219,31 @@ def relate_errors_to_betas(inputs, outputs, params):
     for s in sorted(behaviour - neural):
         log.warning("%s has behavioural errors but no betas (excluded from the relations)", s)
     r = params["relations"]
-    rel = error_relations(errors, betas["mean_beta_deviation"].sel(roi_set="global", drop=True),
-                          seed=r["ransac_seed"], max_trials=r["max_trials"],
-                          residual_threshold=r["residual_threshold"])
-    for name in rel["relation"].values:
-        x = rel.sel(relation=name)
+    out = beta_relations(errors, betas, seed=r["ransac_seed"], max_trials=r["max_trials"],
+                         residual_threshold=r["residual_threshold"])
+    for name in out["relation"].values:
+        x = out.sel(relation=name)
         log.info("%s error vs mean beta deviation: RANSAC slope %.4f, R2 %.3f (all %d), %.3f "
                  "(%d inliers); least squares slope %.4f, R2 %.3f", name, float(x["slope"]),
-                 float(x["r2_all"]), int(rel["n_subjects"]), float(x["r2_inliers"]),
+                 float(x["r2_all"]), int(out["n_subjects"]), float(x["r2_inliers"]),
                  int(x["n_inliers"]), float(x["slope_ols"]), float(x["r2_ols"]))
-    sets = roi_set_relation(betas["condition_deviation"], seed=r["ransac_seed"],
-                            max_trials=r["max_trials"])
-    log.info("sensorimotor vs global deviation: slope %.4f, R2 %.3f", float(sets["slope"]),
-             float(sets["r2_all"]))
-    out = rel.assign({f"roi_set_{k}": v for k, v in sets.data_vars.items()})
+    log.info("sensorimotor vs global deviation: slope %.4f, R2 %.3f",
+             float(out["roi_set_slope"]), float(out["roi_set_r2_all"]))
     write_artifact(out, outputs[0], attrs_for("relate_errors_to_betas", params, inputs))
 
 
 def tabulate_dtdm_stats(inputs, outputs, params):
     """The statistics table (A², p, Weibull shape/scale, t, R²) and the per-subject table."""
-    from motorloop.dtdm.pipeline import summary_table
+    from motorloop.dtdm.summary import read_paper_values, stats_table, subjects_table
 
-    states, errors, betas, relations, features = (read_artifact(p) for p in inputs)
-    rows = []
-    for comparison in states["comparison"].values:
-        s = states.sel(comparison=comparison)
-        rows += [(f"states_{comparison}", "A2", s["ad_statistic"]), (f"states_{comparison}",
-                 "p", s["ad_p"])]
-    rows += [("states_prepost_vs_rot_resampled", "A2_median",
-              states["resampled_statistic_median"]),
-             ("states_prepost_vs_rot_resampled", "p_median", states["resampled_p_median"]),
-             ("distances_error_vs_ideal", "A2", errors["distance_ad_statistic"]),
-             ("distances_error_vs_ideal", "p", errors["distance_ad_p"])]
-    for dist in ("ideal", "error"):
-        e = errors.sel(distribution=dist)
-        rows += [(f"weibull_{dist}", "shape", e["pooled_shape"]),
-                 (f"weibull_{dist}", "scale", e["pooled_scale"]),
-                 (f"weibull_{dist}", "gof_A2", e["gof_statistic"]),
-                 (f"weibull_{dist}", "gof_p", e["gof_p"])]
-    rows += [(f"pooled_{k}", "value", errors[f"pooled_{k}"])
-             for k in ("dtdm_error", "tdm_error", "cvar_error")]
-    lift = betas["is_lift_bin"].values
-    for dist in ("ideal", "error"):
-        w = betas.sel(distribution=dist)
-        rows += [(f"beta_weibull_{dist}_lift_bins", "shape", w["pooled_shape"][lift].mean()),
-                 (f"beta_weibull_{dist}_lift_bins", "scale", w["pooled_scale"][lift].mean())]
-    for name in betas["bin_set"].values:
-        t = betas.sel(bin_set=name)
-        rows += [(f"beta_ttest_{name}", "t", t["t_statistic"]), (f"beta_ttest_{name}", "df",
-                 t["t_df"]), (f"beta_ttest_{name}", "p", t["t_p"])]
-    for name in relations["relation"].values:
-        r = relations.sel(relation=name)
-        rows += [(f"{name}_vs_beta_deviation", k, r[k])
-                 for k in ("slope", "intercept", "r2_all", "r2_inliers", "n_inliers", "slope_ols",
-                           "r2_ols")]
-    rows += [("sensorimotor_vs_global", k, relations[f"roi_set_{k}"])
-             for k in ("slope", "intercept", "r2_all")]
-    needed = features["n_pcs_for_fraction"].values
-    rows += [("pca_global", "n_pcs_min", needed.min()), ("pca_global", "n_pcs_max", needed.max())]
+    artifacts = {name: read_artifact(getattr(inputs, name)) for name in (
+        "state_tests", "error_weibulls", "beta_weibulls", "relations", "features")}
     attrs = attrs_for("tabulate_dtdm_stats", params, inputs)
-    table = summary_table([(a, b, float(c)) for a, b, c in rows])
-    table.attrs.update(lift_bins=betas.attrs["lift_bins"], alpha=errors.attrs["alpha"],
-                       kl_direction=errors.attrs["kl_direction"],
-                       r2_all="R² of the RANSAC line on all subjects",
-                       r2_inliers="R² of the RANSAC line on its inliers")
+    table = stats_table(**artifacts, paper_values=read_paper_values(inputs.paper_values))
     write_table(table, outputs.csv, outputs.nc, attrs)
     log.info("statistics table: %d rows (%d with the paper's value) -> %s", table.sizes["row"],
              int(np.isfinite(table["paper_value"].values).sum()), outputs.csv)
-    subjects = xr.Dataset({
-        "wi_shape": errors["shape"].sel(distribution="ideal", drop=True),
-        "wi_scale": errors["scale"].sel(distribution="ideal", drop=True),
-        "we_shape": errors["shape"].sel(distribution="error", drop=True),
-        "we_scale": errors["scale"].sel(distribution="error", drop=True),
-        "dtdm_error": errors["dtdm_error"], "tdm_error": errors["tdm_error"],
-        "cvar_error": errors["cvar_error"],
-    })
-    deviation = betas["mean_beta_deviation"]
-    subjects = xr.merge([subjects,
-                         deviation.sel(roi_set="global", drop=True).rename("beta_deviation_global"),
-                         deviation.sel(roi_set="sensorimotor", drop=True).rename(
-                             "beta_deviation_sensorimotor")], join="outer")
+    subjects = subjects_table(artifacts["error_weibulls"], artifacts["beta_weibulls"])
     write_table(subjects, outputs.subjects_csv, outputs.subjects_nc, attrs)
     log.info("subjects table: %d subjects -> %s", subjects.sizes["subject"], outputs.subjects_csv)
 

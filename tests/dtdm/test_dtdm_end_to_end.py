@@ -20,14 +20,29 @@ import xarray as xr
 import yaml
 from tests.conftest import ROOT
 
-from motorloop.dtdm import pipeline as dtdm
+from motorloop.dtdm.betas import (
+    BETA_DIMS,
+    beta_distance_weibulls,
+    beta_ttests,
+    check_betas,
+    lift_bin_selection,
+    treelet_features,
+)
+from motorloop.dtdm.conditions import ConditionDesign
+from motorloop.dtdm.relations import error_relations
+from motorloop.dtdm.states import (
+    included_subjects,
+    state_samples,
+    subject_error_distributions,
+    trial_states,
+)
 from motorloop.preprocess.kinematics import LiftCriteria
 from motorloop.stats.rank_tests import anderson_darling
 from motorloop.steps._common import seed_for
 
 CONFIG = yaml.safe_load((ROOT / "config.yaml").read_text())
 P3 = CONFIG["dtdm"]
-DESIGN = dtdm.ConditionDesign.from_config(P3["conditions"], P3["block_trials"])
+DESIGN = ConditionDesign.from_config(P3["conditions"], P3["block_trials"])
 R2_TOLERANCE = 0.1
 
 
@@ -61,10 +76,10 @@ def _behaviour(subjects):
     f = CONFIG["lift_filter"]
     criteria = LiftCriteria(fs=f["rate_hz"], cutoff_hz=f["cutoff_hz"], order=f["order"],
                             **P3["lift"])
-    states, counts = dtdm.trial_states(_lift_dataset(frame), criteria, DESIGN)
-    reasons = dtdm.included_subjects(counts, P3["min_trials"]["prepost"], P3["min_trials"]["rot"])
+    states, counts = trial_states(_lift_dataset(frame), criteria, DESIGN)
+    reasons = included_subjects(counts, P3["min_trials"]["prepost"], P3["min_trials"]["rot"])
     included = [str(n) for n, r in zip(reasons["subject"].values, reasons.values) if not r]
-    fits, _ = dtdm.subject_error_distributions(states, included, P3["cvar_alpha"])
+    fits, _ = subject_error_distributions(states, included, P3["cvar_alpha"])
     return states, fits
 
 
@@ -80,15 +95,15 @@ def betas():
 
     frame = simulate_beta_table(_subjects(), CONFIG["synth"]["subjects"]["n_runs"],
                                 CONFIG["synth"]["betas"], seed_for(CONFIG["seed"], "betas"))
-    beta = frame.set_index(list(dtdm.BETA_DIMS))["beta"].to_xarray()
-    beta = dtdm.check_betas(beta, DESIGN, P3["betas"]["n_fir_bins"])
-    features = dtdm.treelet_features(beta, {"global": list(beta["roi"].values)},
-                                     P3["betas"]["n_features"])
+    beta = frame.set_index(list(BETA_DIMS))["beta"].to_xarray()
+    beta = check_betas(beta, DESIGN, P3["betas"]["n_fir_bins"])
+    features = treelet_features(beta, {"global": list(beta["roi"].values)},
+                                P3["betas"]["n_features"])
     b = P3["betas"]
-    bins = dtdm.lift_bin_selection(b["n_fir_bins"], b["fir_bin_s"], b["pre_lift_onset_bin"],
-                                   b["lift_onset_bin"], b["hrf"], b["hrf_microtime"],
-                                   b["lift_threshold"], b["pre_lift_bins"])
-    weibulls = dtdm.beta_distance_weibulls(features, DESIGN)
+    bins = lift_bin_selection(b["n_fir_bins"], b["fir_bin_s"], b["pre_lift_onset_bin"],
+                              b["lift_onset_bin"], b["hrf"], b["hrf_microtime"],
+                              b["lift_threshold"], b["pre_lift_bins"])
+    weibulls = beta_distance_weibulls(features, DESIGN)
     lift = bins["fir_bin"].values[bins["is_lift_bin"].values]
     deviation = weibulls["deviation"].sel(roi_set="global", fir_bin=lift).mean("fir_bin")
     return weibulls, bins, deviation
@@ -105,12 +120,12 @@ def _true_effect(subjects, names):
 
 def _relations(fits, x):
     r = P3["relations"]
-    return dtdm.error_relations(fits, x, seed=r["ransac_seed"], max_trials=r["max_trials"])
+    return error_relations(fits, x, seed=r["ransac_seed"], max_trials=r["max_trials"])
 
 
 def test_rotation_states_differ_while_pre_and_post_do_not(default_behaviour):
     states, _ = default_behaviour
-    samples = dtdm.state_samples(states)
+    samples = state_samples(states)
     rot = anderson_darling({"prepost": samples["prepost"], "rot": samples["rot"]},
                            n_resamples=199, seed=0)
     control = anderson_darling({"pre": samples["pre"], "post": samples["post"]},
@@ -128,7 +143,7 @@ def test_mean_beta_deviation_recovers_the_generated_effect(betas):
 
 def test_lift_bins_separate_ideal_and_error_beta_weibulls_and_pre_lift_bins_do_not(betas):
     weibulls, bins, _ = betas
-    tests = dtdm.beta_ttests(weibulls["subject_mean"].sel(roi_set="global"), bins)
+    tests = beta_ttests(weibulls["subject_mean"].sel(roi_set="global"), bins)
     assert float(tests["t"].sel(bin_set="lift")) < -5
     assert float(tests["p"].sel(bin_set="lift")) < 0.01
     assert float(tests["p"].sel(bin_set="pre_lift")) > 0.05

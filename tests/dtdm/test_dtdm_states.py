@@ -1,25 +1,30 @@
-"""P3 behaviour pipeline: conditions, lift states per trial, exclusions, state and distance
-distributions, W_i / W_e per subject (motorloop.dtdm.pipeline)."""
+"""P3 behaviour: lift states per trial, exclusions, state and distance distributions and their
+tests, W_i / W_e per subject (motorloop.dtdm.states)."""
 
 import numpy as np
 import pytest
 import xarray as xr
-import yaml
-from tests.conftest import ROOT
 
-from motorloop.dtdm import pipeline as dtdm
 from motorloop.analysis.weibull import distributional_errors, pairwise_distances
+from motorloop.dtdm.states import (
+    STATE_COMPARISONS,
+    distance_histograms,
+    error_distributions,
+    included_subjects,
+    state_distribution_tests,
+    state_histograms,
+    state_samples,
+    states_and_exclusions,
+    subject_error_distributions,
+    subject_state_distances,
+    subsample,
+    trial_states,
+)
 from motorloop.errors import InputError
 from motorloop.preprocess.kinematics import LiftCriteria, lift_state
 
 N_SAMPLES = 300
 ONSET = 100
-
-
-@pytest.fixture(scope="module")
-def design():
-    cfg = yaml.safe_load((ROOT / "config.yaml").read_text())["dtdm"]
-    return dtdm.ConditionDesign.from_config(cfg["conditions"], cfg["block_trials"])
 
 
 def _traces(peak_deg, lifted=True):
@@ -55,31 +60,10 @@ def _block(subject, peaks, run=1, lifted=None, grasp="unconstrained"):
             for k in range(len(peaks))]
 
 
-def test_condition_labels_follow_the_paper_blocks(design):
-    labels = design.label_trials(np.arange(1, 21))
-    assert labels[0] == ""  # trial 1 belongs to no condition
-    assert list(labels[1:4]) == ["pre_2_4"] * 3
-    assert labels[10] == "rot_11"
-    assert list(labels[17:]) == ["post_18_20"] * 3
-    assert design.rotation == ("rot_11",)
-    assert len(design.prepost) == 6
-
-
-def test_overlapping_conditions_are_rejected():
-    with pytest.raises(ValueError, match="overlap"):
-        dtdm.ConditionDesign.from_config(
-            {"a": {"group": "pre", "trials": [2, 5]}, "b": {"group": "rot", "trials": [5, 5]}}, 20)
-
-
-def test_a_design_without_a_rotation_condition_is_rejected():
-    with pytest.raises(ValueError, match="at least one rot"):
-        dtdm.ConditionDesign.from_config({"a": {"group": "pre", "trials": [2, 5]}}, 20)
-
-
 def test_trial_states_equal_lift_state_of_each_trial(design):
     peaks = np.linspace(1.0, 20.0, 20)
     lift = _lift(_block("s1", peaks))
-    states, _ = dtdm.trial_states(lift, LiftCriteria(), design)
+    states, _ = trial_states(lift, LiftCriteria(), design)
     for k, peak in enumerate(peaks):
         expected = lift_state(*_traces(peak))
         assert states["state_deg"].values[k] == pytest.approx(expected.state_deg)
@@ -88,7 +72,7 @@ def test_trial_states_equal_lift_state_of_each_trial(design):
 
 def test_trial_states_flag_conditions_and_validity(design):
     lift = _lift(_block("s1", np.full(20, 3.0), lifted={5: False}))
-    states, counts = dtdm.trial_states(lift, LiftCriteria(), design)
+    states, counts = trial_states(lift, LiftCriteria(), design)
     assert states["condition"].values[10] == "rot_11"
     assert states["group"].values[10] == "rot"
     assert not states["valid"].values[0]  # trial 1: outside the conditions
@@ -102,7 +86,7 @@ def test_trial_states_flag_conditions_and_validity(design):
 def test_other_grasp_trials_are_counted_not_analysed(design):
     trials = _block("s1", np.full(20, 3.0)) + _block("s1", np.full(20, 3.0), run=2,
                                                       grasp="constrained")
-    states, counts = dtdm.trial_states(_lift(trials), LiftCriteria(), design)
+    states, counts = trial_states(_lift(trials), LiftCriteria(), design)
     assert states.sizes["trial"] == 20
     assert int(counts["n_other_grasp"].sel(subject="s1")) == 20
     assert int(counts["n_trials"].sel(subject="s1")) == 40
@@ -111,23 +95,35 @@ def test_other_grasp_trials_are_counted_not_analysed(design):
 def test_no_trial_of_the_analysed_grasp_is_an_input_error(design):
     lift = _lift(_block("s1", np.full(20, 3.0), grasp="constrained"))
     with pytest.raises(InputError, match="no trial has grasp 'unconstrained'"):
-        dtdm.trial_states(lift, LiftCriteria(), design, source="lift.nc")
+        trial_states(lift, LiftCriteria(), design, source="lift.nc")
 
 
 def test_a_subject_without_valid_trials_is_excluded_with_a_reason(design):
     never = {k: False for k in range(1, 21)}
     trials = _block("good", np.linspace(1, 5, 20)) + _block("bad", np.full(20, 3.0), lifted=never)
-    _, counts = dtdm.trial_states(_lift(trials), LiftCriteria(), design)
-    reasons = dtdm.included_subjects(counts, min_prepost=3, min_rot=1)
+    _, counts = trial_states(_lift(trials), LiftCriteria(), design)
+    reasons = included_subjects(counts, min_prepost=3, min_rot=1)
     assert reasons.sel(subject="good").item() == ""
     assert reasons.sel(subject="bad").item() == ("no valid trials (20 of 20 without a "
                                                  "detectable lift)")
     assert int(counts["n_no_lift"].sel(subject="bad")) == 20
 
 
+def test_states_and_exclusions_marks_who_enters_the_per_subject_analyses(design):
+    never = {k: False for k in range(1, 21)}
+    trials = _block("good", np.linspace(1, 5, 20)) + _block("bad", np.full(20, 3.0), lifted=never)
+    states, counts = states_and_exclusions(_lift(trials), LiftCriteria(), design,
+                                           "unconstrained", min_prepost=3, min_rot=1)
+    expected, _ = trial_states(_lift(trials), LiftCriteria(), design)
+    xr.testing.assert_identical(states, expected)
+    assert counts["included"].values.tolist() == [False, True]  # bad, good
+    assert counts["excluded_because"].sel(subject="good").item() == ""
+    assert "no valid trials" in counts["excluded_because"].sel(subject="bad").item()
+
+
 def test_a_subject_with_too_few_rotation_trials_is_excluded(design):
-    _, counts = dtdm.trial_states(_lift(_block("s1", np.full(20, 3.0))), LiftCriteria(), design)
-    reasons = dtdm.included_subjects(counts, min_prepost=3, min_rot=2)
+    _, counts = trial_states(_lift(_block("s1", np.full(20, 3.0))), LiftCriteria(), design)
+    reasons = included_subjects(counts, min_prepost=3, min_rot=2)
     assert reasons.sel(subject="s1").item() == "1 valid rotation trials (need 2)"
 
 
@@ -135,7 +131,7 @@ def test_a_trace_that_ends_before_the_state_window_names_the_trial(design):
     lift = _lift(_block("s1", np.full(20, 3.0)))
     lift["n_samples"][:] = ONSET + 30  # the 250 ms window needs 37 samples after onset
     with pytest.raises(InputError, match=r"lift.nc: trace: trial s1/run1/trial1/roll_deg: trace ends 29 samples"):
-        dtdm.trial_states(lift, LiftCriteria(), design, source="lift.nc")
+        trial_states(lift, LiftCriteria(), design, source="lift.nc")
 
 
 def _states(subject, values, groups):
@@ -151,7 +147,7 @@ def _states(subject, values, groups):
 
 def test_subject_distances_are_pairs_within_pre_post_and_with_rotation():
     states = _states("s", [1.0, 2.0, 4.0, 10.0], ["pre", "post", "pre", "rot"])
-    ideal, error = dtdm.subject_state_distances(states, "s")
+    ideal, error = subject_state_distances(states, "s")
     np.testing.assert_allclose(np.sort(ideal), [1.0, 2.0, 3.0])
     np.testing.assert_allclose(np.sort(error), [6.0, 8.0, 9.0])
 
@@ -161,7 +157,7 @@ def test_subject_errors_are_the_weibull_errors_of_their_distances():
     values = np.r_[rng.uniform(0, 3, 30), rng.uniform(8, 12, 4)]
     groups = ["pre"] * 15 + ["post"] * 15 + ["rot"] * 4
     states = xr.concat([_states("a", values, groups), _states("b", values * 2, groups)], "trial")
-    fits, distances = dtdm.subject_error_distributions(states, ["a", "b"], alpha=0.2)
+    fits, distances = subject_error_distributions(states, ["a", "b"], alpha=0.2)
     expected = distributional_errors(*distances["a"], alpha=0.2)
     assert float(fits["dtdm_error"].sel(subject="a")) == pytest.approx(float(
         expected["dtdm_error"]))
@@ -178,18 +174,18 @@ def test_subject_errors_are_the_weibull_errors_of_their_distances():
 
 def test_no_included_subject_is_an_input_error():
     with pytest.raises(InputError, match="no subject has enough valid trials"):
-        dtdm.subject_error_distributions(_states("s", [1.0, 2.0], ["pre", "rot"]), [], 0.1)
+        subject_error_distributions(_states("s", [1.0, 2.0], ["pre", "rot"]), [], 0.1)
 
 
 def test_tied_states_give_a_clear_error_not_a_dropped_distance():
     states = _states("s", [1.0, 1.0, 2.0, 9.0, 10.0], ["pre", "post", "pre", "rot", "rot"])
     with pytest.raises(InputError, match="s ideal distances: 1 of 3 distances are <= 0"):
-        dtdm.subject_error_distributions(states, ["s"], 0.1)
+        subject_error_distributions(states, ["s"], 0.1)
 
 
 def test_state_histograms_count_each_condition(design):
     states = _states("s", [0.5, 1.5, 1.6, 9.5], ["pre", "pre", "post", "rot"])
-    hist = dtdm.state_histograms(states, design, n_bins=10, seed=0)
+    hist = state_histograms(states, design, n_bins=10, seed=0)
     np.testing.assert_allclose(hist["edges"].values, np.arange(11.0))
     assert hist["count"].sel(condition="pre_2_4").values.tolist() == [1, 1] + [0] * 8
     assert hist["count"].sel(condition="rot_11").values[9] == 1
@@ -200,16 +196,16 @@ def test_resampled_histograms_have_the_rotation_sample_size(design):
     rng = np.random.default_rng(0)
     values = np.r_[rng.uniform(0, 3, 60), rng.uniform(8, 12, 5)]
     states = _states("s", values, ["pre"] * 30 + ["post"] * 30 + ["rot"] * 5)
-    hist = dtdm.state_histograms(states, design, n_bins=12, seed=1)
+    hist = state_histograms(states, design, n_bins=12, seed=1)
     assert int(hist["resampled_count"].sel(condition="pre_2_4").sum()) == 5
     assert int(hist["count"].sel(condition="pre_2_4").sum()) == 30
-    again = dtdm.state_histograms(states, design, n_bins=12, seed=1)
+    again = state_histograms(states, design, n_bins=12, seed=1)
     xr.testing.assert_identical(hist, again)
 
 
 def test_state_samples_pool_pre_and_post():
     states = _states("s", [1.0, 2.0, 3.0, 9.0], ["pre", "post", "post", "rot"])
-    samples = dtdm.state_samples(states)
+    samples = state_samples(states)
     assert samples["prepost"].tolist() == [1.0, 2.0, 3.0]
     assert samples["rot"].tolist() == [9.0]
     assert samples["post"].tolist() == [2.0, 3.0]
@@ -220,7 +216,7 @@ def test_distance_histograms_are_densities_on_one_grid():
     distances = {"a": (rng.uniform(0, 2, 50), rng.uniform(3, 5, 20)),
                  "b": (rng.uniform(0, 1, 50), rng.uniform(2, 6, 20))}
     distances["pooled"] = tuple(np.r_[distances["a"][k], distances["b"][k]] for k in (0, 1))
-    hist = dtdm.distance_histograms(distances, n_bins=20)
+    hist = distance_histograms(distances, n_bins=20)
     width = np.diff(hist["distance_edges"].values)
     np.testing.assert_allclose((hist["density"] * width).sum("distance_bin"), 1.0)
     top = max(d.max() for pair in distances.values() for d in pair)
@@ -230,6 +226,46 @@ def test_distance_histograms_are_densities_on_one_grid():
 def test_subsample_draws_without_replacement_only_when_needed():
     rng = np.random.default_rng(0)
     x = np.arange(100.0)
-    np.testing.assert_array_equal(dtdm.subsample(x[:5], 10, rng), x[:5])
-    drawn = dtdm.subsample(x, 10, rng)
+    np.testing.assert_array_equal(subsample(x[:5], 10, rng), x[:5])
+    drawn = subsample(x, 10, rng)
     assert drawn.size == 10 and np.unique(drawn).size == 10
+
+
+def _seed_of(name):
+    return len(name)  # a distinct, fixed seed per stream name
+
+
+def _two_subjects():
+    rng = np.random.default_rng(3)
+    values = np.r_[rng.uniform(0, 3, 30), rng.uniform(8, 12, 4)]
+    groups = ["pre"] * 15 + ["post"] * 15 + ["rot"] * 4
+    return xr.concat([_states("a", values, groups), _states("b", values * 2, groups)], "trial")
+
+
+def test_state_distribution_tests_compare_the_pooled_groups(design):
+    states = _two_subjects()
+    out = state_distribution_tests(states, design, histogram_bins=8, n_resamples=19,
+                                   n_repeats=5, seed_of=_seed_of)
+    assert out["comparison"].values.tolist() == [name for name, _, _ in STATE_COMPARISONS]
+    assert out["ad_n"].sel(comparison="prepost_vs_rot").values.tolist() == [60, 8]
+    assert out["ad_n"].sel(comparison="pre_vs_post").values.tolist() == [30, 30]
+    assert out.sizes["repeat"] == 5 and out.attrs["n_rotation"] == 8
+    pre_post, rot = (out["ad_statistic"].sel(comparison=c) for c in ("pre_vs_post",
+                                                                     "prepost_vs_rot"))
+    assert float(rot) > float(pre_post)
+    again = state_distribution_tests(states, design, histogram_bins=8, n_resamples=19,
+                                     n_repeats=5, seed_of=_seed_of)
+    xr.testing.assert_identical(out, again)
+
+
+def test_error_distributions_test_at_most_max_test_samples_distances():
+    out = error_distributions(_two_subjects(), ["a", "b"], cvar_alpha=0.2, histogram_bins=10,
+                              n_mc_samples=19, n_resamples=19, max_test_samples=50,
+                              seed_of=_seed_of)
+    fits, _ = subject_error_distributions(_two_subjects(), ["a", "b"], 0.2)
+    xr.testing.assert_identical(out["dtdm_error"], fits["dtdm_error"])
+    assert out["gof_n"].values.tolist() == [50, 50]
+    assert int(out["pooled_n_distances"].sel(distribution="error")) == 2 * 30 * 4
+    assert np.isfinite(float(out["distance_ad_statistic"]))
+    assert out.attrs["test_samples"].startswith("at most 50 distances per set")
+    assert out.attrs["alpha"] == 0.2
