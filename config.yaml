@@ -87,7 +87,7 @@ synth:
     n_runs: 6
     # Subjects differ in their roll jump only. The KL divergence (DTDM) is scale free, so with
     # adaptation rates and noise that vary across subjects too it would follow those, not the
-    # jump that drives the betas (tests/p3/test_pipeline_end_to_end.py shows both designs).
+    # jump that drives the betas (tests/dtdm/test_end_to_end.py shows both designs).
     jump_deg: [8.0, 30.0]
     decay_trials: [1.0, 1.0]
     baseline_deg: [1.75, 1.75]
@@ -175,12 +175,6 @@ preprocess:
     only_successful: true
     behavior: [hand_pos, hand_vel, emg]
 
-lift_filter:
-  # P3 §2.4: Butterworth low-pass of the lift kinematics (height, roll)
-  rate_hz: 150.0    # sampling rate of the lift kinematics (Hz)
-  order: 4
-  cutoff_hz: 5.0    # Hz
-
 analysis:
   # P1 §2.3.2-2.3.5
   jpca: {n_pcs: 12, epoch_ms: [-280, 220], subtract_cross_condition_mean: false,
@@ -194,7 +188,7 @@ figures:
   pca_trajectories:
     n_components: 2
 
-p1:
+pretrain:
   # P1 (Bu et al. 2026): E/I RNN controllers of MotorNet's arm26, pretrained on reaching and
   # compared with the monkey recordings. Every model of the stage: motorloop.train.p1_variants.
   seed: 0
@@ -260,13 +254,13 @@ p1:
       dr_single: {n_batches: 20, batch_size: 30}
       dr_multi: {n_batches: 20, batch_size: 30}
   # Models that start from a committed checkpoint this workflow trained at a larger scale (see
-  # workflow/checkpoints/p1/README.md) and train `pretrained_batches` more.
+  # workflow/checkpoints/pretrain/README.md) and train `pretrained_batches` more.
   # use_pretrained: false trains them here from scratch instead.
   use_pretrained: true
   pretrained:
-    sr_dense: workflow/checkpoints/p1/sr_dense.pt
-    sr_moderate: workflow/checkpoints/p1/sr_moderate.pt
-    sr_sparse: workflow/checkpoints/p1/sr_sparse.pt
+    sr_dense: workflow/checkpoints/pretrain/sr_dense.pt
+    sr_moderate: workflow/checkpoints/pretrain/sr_moderate.pt
+    sr_sparse: workflow/checkpoints/pretrain/sr_sparse.pt
   pretrained_batches: 0
   sizes: [50, 100, 200]       # Fig. 5 model sizes
   n_seeds: 2                  # Table 4 (paper: 10)
@@ -362,7 +356,7 @@ musim:
   # delay experiment (§2.6: the whole observation 60 ms old).
   # The delayed controller does not learn the task when trained like µSim with the delay from
   # the start (docs/measurements.md, musim): its training episodes end after a few steps. It is
-  # trained differently, not with another model, task or loss (workflow/checkpoints/p2/README.md
+  # trained differently, not with another model, task or loss (workflow/checkpoints/musim/README.md
   # has what was tried): its critics read the present, undelayed state (they only train the policy, which sees the 60 ms old
   # observation); a curriculum, µSim's training without delay for 150 rounds, then 10 ms more
   # every 100 rounds up to 60 ms at round 650; episodes end at 25 cm from the target, not 8;
@@ -379,13 +373,13 @@ musim:
     # outputs, the recordings in Hz).
     n_units: null
   # The default run loads controllers this workflow trained with exactly these settings
-  # (workflow/checkpoints/p2/README.md) instead of training them; use_pretrained: false
+  # (workflow/checkpoints/musim/README.md) instead of training them; use_pretrained: false
   # trains them here.
   use_pretrained: true
   pretrained:
-    musim: workflow/checkpoints/p2/musim.pt
-    nusim: workflow/checkpoints/p2/nusim.pt
-    musim_delay: workflow/checkpoints/p2/musim_delay.pt
+    musim: workflow/checkpoints/musim/musim.pt
+    nusim: workflow/checkpoints/musim/nusim.pt
+    musim_delay: workflow/checkpoints/musim/musim_delay.pt
   openloop:
     # P2 §2.2 baseline 1: the goal-driven open-loop RNN (refs. [20, 21]) trained to turn the speed
     # scalar (the task input µSim sees, Hz) into the recorded EMG of the training speeds
@@ -491,7 +485,7 @@ musim:
 
 dtdm:
   # P3 (Mitchell et al. 2021): behaviour §2.4 and §3.1, DTDM §3.2, fMRI betas §2.5 and §3.3.
-  # The filter of the lift kinematics is lift_filter (above).
+  # The filter of the lift kinematics is lift_filter (below).
   grasp: unconstrained    # grasp type analysed (lift table column grasp)
   lift: {threshold_mm: 1.0, min_samples: 20, window_s: 0.25, error_deg: 5.0}
   block_trials: 20        # trials per block; the conditions below are trial_in_block ranges
@@ -547,58 +541,63 @@ dtdm:
   figures:
     fig6: {bins: [0, 15]}   # FIR bins of the Weibull panels
     fig7: {subjects: null}  # two subjects to show; null = nearest the 25th/75th DTDM percentiles
+  lift_filter:
+    # P3 §2.4: Butterworth low-pass of the lift kinematics (height, roll)
+    rate_hz: 150.0    # sampling rate of the lift kinematics (Hz)
+    order: 4
+    cutoff_hz: 5.0    # Hz
+  robot:
+    # P3 §2.6, §3.4. Default profile: priors by behaviour cloning (SPEC decision) and fewer trials.
+    seed: 0
+    env:
+      block_half_size_m: [0.12, 0.025, 0.025]   # elongated along x; fingers close along y
+      block_mass_kg: 2.0                         # FetchPickAndPlace block
+      torsional_friction: 0.005                  # FetchPickAndPlace block
+      com_pre_m: 0.0
+      com_post_m: 0.08
+      obj_range_m: 0.03
+      start_offset_m: [-0.04, 0.0]
+      lift_height_m: 0.1
+      success_height_m: 0.05                     # subjects lift 5 cm
+      episode_steps: 30
+    priors:
+      method: behaviour_cloning                  # paper: ddpg_her (profiles/paper.yaml)
+      n_demo_episodes: 80
+      demo_noise_std: 0.1
+      foreign_fraction: 0.3
+      bc_steps: 3000
+      bc_batch_size: 256
+      bc_lr: 1.0e-3
+      hidden: 128
+      n_eval_episodes: 20
+      ddpg_her:                                  # used by method ddpg_her only; schema defaults
+        total_timesteps: 1000000
+        learning_starts: 1000
+        learning_rate: 1.0e-3
+        buffer_size: 1000000
+        batch_size: 256
+        gamma: 0.95
+        tau: 0.05
+        train_freq_episodes: 2
+        gradient_steps: 40
+        n_sampled_goal: 4
+        goal_selection_strategy: future
+        action_noise_std: 0.2
+        net_arch: [256, 256, 256]
+        distance_threshold_m: 0.05
+        roll_tolerance_deg: 5.0
+        norm_episodes: 10
+    model: {hidden: 256, n_layers: 3, lr: 1.0e-3, batch_size: 256, buffer_capacity: 1000000}
+    mpc: {n_candidates: 500, horizon: 15, lift_weight: 0.5}   # lift_weight 0 = pure |roll| cost
+    adaptation:
+      n_warmup_trials: 30
+      n_pre_trials: 20          # paper: about 400 trials before the switch
+      n_post_trials: 30
+      updates_per_trial: 30
+      arms: [none, mse, dtdm]
+      replay: since_switch
+      reset_optimizer: true
+      reference_trials: 10
+      adapt_window: 5
+      adapt_tolerance: 0.1
 
-robot:
-  # P3 §2.6, §3.4. Default profile: priors by behaviour cloning (SPEC decision) and fewer trials.
-  seed: 0
-  env:
-    block_half_size_m: [0.12, 0.025, 0.025]   # elongated along x; fingers close along y
-    block_mass_kg: 2.0                         # FetchPickAndPlace block
-    torsional_friction: 0.005                  # FetchPickAndPlace block
-    com_pre_m: 0.0
-    com_post_m: 0.08
-    obj_range_m: 0.03
-    start_offset_m: [-0.04, 0.0]
-    lift_height_m: 0.1
-    success_height_m: 0.05                     # subjects lift 5 cm
-    episode_steps: 30
-  priors:
-    method: behaviour_cloning                  # paper: ddpg_her (profiles/paper.yaml)
-    n_demo_episodes: 80
-    demo_noise_std: 0.1
-    foreign_fraction: 0.3
-    bc_steps: 3000
-    bc_batch_size: 256
-    bc_lr: 1.0e-3
-    hidden: 128
-    n_eval_episodes: 20
-    ddpg_her:                                  # used by method ddpg_her only; schema defaults
-      total_timesteps: 1000000
-      learning_starts: 1000
-      learning_rate: 1.0e-3
-      buffer_size: 1000000
-      batch_size: 256
-      gamma: 0.95
-      tau: 0.05
-      train_freq_episodes: 2
-      gradient_steps: 40
-      n_sampled_goal: 4
-      goal_selection_strategy: future
-      action_noise_std: 0.2
-      net_arch: [256, 256, 256]
-      distance_threshold_m: 0.05
-      roll_tolerance_deg: 5.0
-      norm_episodes: 10
-  model: {hidden: 256, n_layers: 3, lr: 1.0e-3, batch_size: 256, buffer_capacity: 1000000}
-  mpc: {n_candidates: 500, horizon: 15, lift_weight: 0.5}   # lift_weight 0 = pure |roll| cost
-  adaptation:
-    n_warmup_trials: 30
-    n_pre_trials: 20          # paper: about 400 trials before the switch
-    n_post_trials: 30
-    updates_per_trial: 30
-    arms: [none, mse, dtdm]
-    replay: since_switch
-    reset_optimizer: true
-    reference_trials: 10
-    adapt_window: 5
-    adapt_tolerance: 0.1

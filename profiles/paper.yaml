@@ -18,11 +18,7 @@ preprocess:
   dr: {bin_ms: 10, window_ms: [-1300, 1000], smooth_sigma_ms: 50, min_rate_hz: 1.0,
        soft_norm_offset_hz: 5.0}
   cycling: {bin_ms: 10, smooth_sigma_ms: 20}
-lift_filter:
-  rate_hz: 150.0
-  order: 4
-  cutoff_hz: 5.0
-p1:
+pretrain:
   # the paper's model and optimiser (Table 1, Table 2, §2.2.4), trained here from scratch
   model: {noise_scaling: song, feedback_noise: 0.1, b_out_init: 0.6}
   training:
@@ -63,13 +59,17 @@ dtdm:
   max_test_samples: 1000
   cvar_alpha: 0.1
   betas: {n_fir_bins: 17, fir_bin_s: 0.4, pre_lift_bins: [0, 1], n_features: 10}
-robot:
-  priors:
-    method: ddpg_her           # the paper's DDPG + HER at the defaults of OpenAI baselines' HER
-    ddpg_her: {total_timesteps: 1000000, learning_starts: 1000, learning_rate: 1.0e-3,
-               buffer_size: 1000000, batch_size: 256, gamma: 0.95, tau: 0.05,
-               train_freq_episodes: 2, gradient_steps: 40, n_sampled_goal: 4,
-               goal_selection_strategy: future, action_noise_std: 0.2,
-               net_arch: [256, 256, 256], distance_threshold_m: 0.05, roll_tolerance_deg: 5.0,
-               norm_episodes: 10}
-  adaptation: {n_warmup_trials: 30, n_pre_trials: 370, n_post_trials: 400}
+  lift_filter:
+    rate_hz: 150.0
+    order: 4
+    cutoff_hz: 5.0
+  robot:
+    priors:
+      method: ddpg_her           # the paper's DDPG + HER at the defaults of OpenAI baselines' HER
+      ddpg_her: {total_timesteps: 1000000, learning_starts: 1000, learning_rate: 1.0e-3,
+                 buffer_size: 1000000, batch_size: 256, gamma: 0.95, tau: 0.05,
+                 train_freq_episodes: 2, gradient_steps: 40, n_sampled_goal: 4,
+                 goal_selection_strategy: future, action_noise_std: 0.2,
+                 net_arch: [256, 256, 256], distance_threshold_m: 0.05, roll_tolerance_deg: 5.0,
+                 norm_episodes: 10}
+    adaptation: {n_warmup_trials: 30, n_pre_trials: 370, n_post_trials: 400}

@@ -21,7 +21,7 @@ synth:
 analysis:
   bootstrap: {n_boot: 1000}
   dsa: {rank: 6}
-p1:
+pretrain:
   model: {n_units: 20}
   tasks:
     densities: {dense: 25.0, moderate: 30.0, sparse: 35.0}
@@ -60,8 +60,8 @@ dtdm:
   anderson_darling: {n_resamples: 99, n_repeats: 50}
   weibull_gof: {n_mc_samples: 99}
   max_test_samples: 200
-robot:
-  priors: {n_demo_episodes: 20, bc_steps: 800, n_eval_episodes: 5}
-  mpc: {n_candidates: 100}
-  adaptation: {n_warmup_trials: 4, n_pre_trials: 4, n_post_trials: 4, updates_per_trial: 10,
-               reference_trials: 2, adapt_window: 2}
+  robot:
+    priors: {n_demo_episodes: 20, bc_steps: 800, n_eval_episodes: 5}
+    mpc: {n_candidates: 100}
+    adaptation: {n_warmup_trials: 4, n_pre_trials: 4, n_post_trials: 4, updates_per_trial: 10,
+                 reference_trials: 2, adapt_window: 2}

@@ -21,7 +21,7 @@ def _inspect(path, capsys):
 
 
 def test_a_p1_checkpoint_shows_its_batches_meta_curves_and_tensor_shapes(capsys):
-    shown = _inspect(CHECKPOINTS / "p1/sr_dense.pt", capsys)
+    shown = _inspect(CHECKPOINTS / "pretrain/sr_dense.pt", capsys)
     assert shown["format"] == "motorloop-p1-checkpoint-1"
     assert shown["counters"] == {"batch": 1800}  # the committed SR Dense (its README)
     assert shown["meta"]["name"] == "sr_dense" and shown["meta"]["model"]["n_units"] == 100
@@ -35,7 +35,7 @@ def test_a_p1_checkpoint_shows_its_batches_meta_curves_and_tensor_shapes(capsys)
 
 
 def test_a_p2_controller_shows_its_rounds_and_only_its_policy(capsys):
-    shown = _inspect(CHECKPOINTS / "p2/musim.pt", capsys)
+    shown = _inspect(CHECKPOINTS / "musim/musim.pt", capsys)
     assert shown["format"] == "motorloop-p2-sac-model-1"
     assert shown["counters"] == {"round": 400}
     assert shown["meta"]["controller"] == "musim"

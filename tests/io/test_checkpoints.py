@@ -141,12 +141,12 @@ def test_a_failed_first_write_leaves_no_file(tmp_path, monkeypatch):
 
 
 def test_every_committed_checkpoint_is_of_a_known_folder():
-    assert COMMITTED and {p.parent.name for p in COMMITTED} <= {"p1", "p2"}
+    assert COMMITTED and {p.parent.name for p in COMMITTED} <= {"pretrain", "musim"}
 
 
-@pytest.mark.parametrize("path", [p for p in COMMITTED if p.parent.name == "p1"],
+@pytest.mark.parametrize("path", [p for p in COMMITTED if p.parent.name == "pretrain"],
                          ids=lambda p: p.name)
-def test_the_committed_p1_checkpoints_load_with_the_supervised_loader(path):
+def test_the_committed_pretrain_checkpoints_load_with_the_supervised_loader(path):
     raw = torch.load(path, map_location="cpu", weights_only=True)
     model = raw["meta"]["model"]
     controller = build_controller(n_units=model["n_units"], task_hidden=model["task_hidden"],
@@ -156,9 +156,9 @@ def test_the_committed_p1_checkpoints_load_with_the_supervised_loader(path):
     controller.load_model_state_dict(state["model"], source=str(path))
 
 
-@pytest.mark.parametrize("path", [p for p in COMMITTED if p.parent.name == "p2"],
+@pytest.mark.parametrize("path", [p for p in COMMITTED if p.parent.name == "musim"],
                          ids=lambda p: p.name)
-def test_the_committed_p2_controllers_load_with_the_sac_loaders(path):
+def test_the_committed_musim_controllers_load_with_the_sac_loaders(path):
     state = sac.load_checkpoint(path, (sac.MODEL_FORMAT,))
     assert state["format"] == sac.MODEL_FORMAT
     policy = sac.policy_from_checkpoint(path)

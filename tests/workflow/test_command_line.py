@@ -11,10 +11,10 @@ pytestmark = pytest.mark.workflow
 
 
 @pytest.mark.parametrize("override, message", [
-    ("p1={trainng: 1}", "config p1: 'trainng' was unexpected (did you mean 'training'? valid "
+    ("pretrain={trainng: 1}", "config pretrain: 'trainng' was unexpected (did you mean 'training'? valid "
                         "keys of p1: seed, model, tasks, training, use_pretrained, "),
-    ("p1={training: {tasks: {grid: {n_batches: -3}}}}",
-     "config p1.training.tasks.grid.n_batches: -3 is less than the minimum of 0"),
+    ("pretrain={training: {tasks: {grid: {n_batches: -3}}}}",
+     "config pretrain.training.tasks.grid.n_batches: -3 is less than the minimum of 0"),
 ])
 def test_a_config_error_is_a_few_lines_naming_the_key_path(repo_copy, tmp_path, override,
                                                            message):

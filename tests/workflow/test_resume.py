@@ -20,7 +20,7 @@ CURVES = "results/p1_pretrain/models/sr_dense_curves.nc"
 # SR Dense on the tiny grid, checkpointed every 2 batches: killed after its first checkpoint,
 # it has batches left to resume
 N_BATCHES = 8
-LONGER = ("--config", (f"p1={{training: {{checkpoint_every: 2, tasks: {{grid: "
+LONGER = ("--config", (f"pretrain={{training: {{checkpoint_every: 2, tasks: {{grid: "
                        f"{{n_batches: {N_BATCHES}, batch_size: 8}}}}}}}}"))
 
 

@@ -1,6 +1,8 @@
 """The whole workflow on the tiny profile: results contract, rerun semantics, bad input."""
 
+import ast
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -213,25 +215,81 @@ def test_changing_one_preprocessing_parameter_reruns_only_its_downstream(repo_co
                                      "summarise_benchmarks": 1, "all": 1}
 
 
-def test_a_code_edit_reruns_the_rules_that_run_it_and_a_comment_reruns_nothing(repo_copy,
-                                                                               tiny_run):
+def _edit_every_function(module: Path) -> None:
+    """Add a code line at the top of every top-level function of ``module``."""
+    lines = module.read_text().splitlines(keepends=True)
+    tree = ast.parse("".join(lines))
+    starts = []
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef):
+            body = node.body[1:] if ast.get_docstring(node) is not None else node.body
+            if body:
+                starts.append(body[0].lineno - 1)
+    assert starts, module
+    for index in reversed(starts):
+        indent = lines[index][:len(lines[index]) - len(lines[index].lstrip())]
+        lines.insert(index, f"{indent}_edited = None\n")
+    module.write_text("".join(lines))
+
+
+@pytest.fixture
+def restored_sources(repo_copy):
+    """The repository copy's package sources, put back after the test edits them."""
+    sources = {path: path.read_text() for path in (repo_copy / "src/motorloop").rglob("*.py")}
+    yield sources
+    for path, text in sources.items():
+        path.write_text(text)
+
+
+def test_a_comment_in_every_module_reruns_nothing(repo_copy, tiny_run, restored_sources):
+    for path, text in restored_sources.items():
+        path.write_text(text + "\n# an edit\n")
+    assert "Nothing to be done" in snakemake(repo_copy, tiny_run, "-n").stdout
+
+
+def test_a_code_edit_reruns_the_rules_that_run_it(repo_copy, tiny_run, restored_sources):
     module = repo_copy / "src/motorloop/io/tables.py"
-    original = module.read_text()
+    original = restored_sources[module]
     assert original.count("    return frame\n") == 1  # the end of _read_table
-    try:
-        module.write_text(original + "\n# an edit\n")
-        assert "Nothing to be done" in snakemake(repo_copy, tiny_run, "-n").stdout
-        module.write_text(original.replace("    return frame\n",
-                                           "    frame = frame.copy()\n    return frame\n"))
-        result = snakemake(repo_copy, tiny_run, "-n")
-    finally:
-        module.write_text(original)
+    module.write_text(original.replace("    return frame\n",
+                                       "    frame = frame.copy()\n    return frame\n"))
+    result = snakemake(repo_copy, tiny_run, "-n")
     # the ingested tables feed the P3 stage, so its rules rerun after the ingestion rules
     p3 = {"compute_lift_states": 1, "compare_state_distributions": 1,
           "fit_error_distributions": 1, "transform_betas": 1, "compare_beta_distributions": 1,
           "relate_errors_to_betas": 1, "tabulate_dtdm_stats": 1, "plot_dtdm_figure": 6}
     assert _planned_jobs(result) == {"ingest_betas": 1, "ingest_lift_kinematics": 1, **p3,
                                      "summarise_benchmarks": 1, "all": 1}
+
+
+def test_a_code_edit_in_the_figure_modules_reruns_only_the_figures(repo_copy, tiny_run,
+                                                                    restored_sources):
+    figure_modules = [path for path in restored_sources if "figures" in path.parts
+                      or path.stem.endswith("figures")]
+    assert len(figure_modules) >= 8  # the primitives and every paper's figures
+    for path in figure_modules:
+        _edit_every_function(path)
+    planned = _planned_jobs(snakemake(repo_copy, tiny_run, "-n"))
+    # every figure is drawn with the shared style, so each figure rule reruns, and nothing else
+    figure_rules = {"plot_pca_trajectories", "plot_dtdm_figure", "plot_dtdm_fig8",
+                    *(f"plot_pretrain_fig{n}" for n in range(3, 8)),
+                    *(f"plot_musim_fig{n}" for n in range(2, 6))}
+    assert set(planned) == figure_rules | {"summarise_benchmarks", "all"}
+
+
+def test_a_code_edit_in_the_cca_module_reruns_the_rules_that_compute_cca(repo_copy, tiny_run,
+                                                                         restored_sources):
+    _edit_every_function(repo_copy / "src/motorloop/analysis/cca.py")
+    planned = set(_planned_jobs(snakemake(repo_copy, tiny_run, "-n")))
+    # CCA scores models against sessions (P1), sessions against each other, and the µSim
+    # networks against the recordings (P2)
+    assert {"compare_model_monkey", "compare_session_pairs", "compare_musim",
+            "evaluate_musim_reaching"} <= planned
+    # nothing that only feeds CCA reruns: no data, training or simulation, and no P3 rule
+    upstream = ("synthesize_", "ingest_", "preprocess_", "train_", "simulate_", "evaluate_behaviour")
+    assert not {rule for rule in planned if rule.startswith(upstream)}
+    assert not planned & {"compute_lift_states", "tabulate_dtdm_stats", "plot_dtdm_figure",
+                          "run_robot_adaptation"}
 
 
 def test_a_malformed_nwb_file_fails_its_rule_with_one_clear_line(repo_copy, tmp_path):

@@ -115,7 +115,7 @@ def neural_artifacts():
 
 
 # P1 (pretrain.smk): the models of the stage and the input functions of its rules.
-P1 = config["p1"]
+P1 = config["pretrain"]
 P1_MODELS = model_specs(P1)
 
 

@@ -90,7 +90,7 @@ rule ingest_lift_kinematics:
     benchmark:
         "results/benchmarks/ingest_lift_kinematics/lift.tsv",
     params:
-        filter=config["lift_filter"],
+        filter=config["dtdm"]["lift_filter"],
         code=code_version("ingest_lift_kinematics"),
     conda:
         ENV

@@ -96,7 +96,7 @@ rule compute_lift_states:
     benchmark:
         "results/benchmarks/compute_lift_states/lift_states.tsv",
     params:
-        filter=config["lift_filter"],
+        filter=config["dtdm"]["lift_filter"],
         lift=DTDM["lift"],
         grasp=DTDM["grasp"],
         min_trials=DTDM["min_trials"],

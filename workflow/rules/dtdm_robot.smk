@@ -1,6 +1,6 @@
 # P3 robot (§2.6, §3.4): prior policies, MPC with a learned dynamics model, DTDM model update.
 
-ROBOT = config["robot"]
+ROBOT = config["dtdm"]["robot"]
 
 
 rule train_prior_policies:

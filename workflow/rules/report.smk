@@ -8,7 +8,7 @@ STAGE_NAMES = {
     "analysis": "population analyses of the sessions",
     "figures": "figures of the sessions",
     "dtdm": "P3 behaviour and fMRI",
-    "robot": "P3 robot",
+    "dtdm_robot": "P3 robot",
     "pretrain": "P1 pretraining",
     "musim": "P2 µSim",
     "musim_reaching": "P2 µSim",

@@ -5,7 +5,7 @@ description: >
   and profiles/paper.yaml overlay it. Unknown keys are errors, so a typo cannot pass silently.
 type: object
 additionalProperties: false
-required: [seed, device, data, synth, preprocess, lift_filter, analysis, figures, p1, musim, dtdm, robot]
+required: [seed, device, data, synth, preprocess, analysis, figures, pretrain, musim, dtdm]
 
 $defs:
   epoch:
@@ -279,14 +279,6 @@ properties:
       rtt: {$ref: "#/$defs/preprocess_block", description: "random-target-touch sessions (P1 §2.3.1: 10 ms bins, four-reach trials)"}
       dr: {$ref: "#/$defs/preprocess_block", description: "double-reach sessions (P1 §2.3.1: 10 ms bins, -1300 .. 1000 ms)"}
       cycling: {$ref: "#/$defs/preprocess_block", description: "cycling sessions (P2 §3.1.1: 20 ms smoothing, trial average per speed)"}
-  lift_filter:
-    type: object
-    additionalProperties: false
-    description: Butterworth low-pass of the lift kinematics (P3 §2.4)
-    properties:
-      rate_hz: {type: number, exclusiveMinimum: 0, default: 150.0, description: "sampling rate of the kinematics (Hz; P3 150)"}
-      order: {type: integer, minimum: 1, default: 4, description: "filter order (P3 4)"}
-      cutoff_hz: {type: number, exclusiveMinimum: 0, default: 5.0, description: "cut-off frequency (Hz; P3 5)"}
   analysis:
     type: object
     additionalProperties: false
@@ -334,7 +326,7 @@ properties:
         description: PCA trajectories of each recorded session's condition averages
         properties:
           n_components: {type: integer, minimum: 2, default: 2, description: leading PCs drawn}
-  p1:
+  pretrain:
     type: object
     additionalProperties: false
     description: P1 (Bu et al. 2026) pretrained E/I RNN controllers of MotorNet's arm26.
@@ -429,9 +421,9 @@ properties:
         description: model name -> checkpoint it starts from (trained by this workflow at a larger scale)
         additionalProperties: {type: string}
         default:
-          sr_dense: workflow/checkpoints/p1/sr_dense.pt
-          sr_moderate: workflow/checkpoints/p1/sr_moderate.pt
-          sr_sparse: workflow/checkpoints/p1/sr_sparse.pt
+          sr_dense: workflow/checkpoints/pretrain/sr_dense.pt
+          sr_moderate: workflow/checkpoints/pretrain/sr_moderate.pt
+          sr_sparse: workflow/checkpoints/pretrain/sr_sparse.pt
       pretrained_batches: {type: integer, minimum: 0, default: 0, description: batches trained on top of a pretrained checkpoint}
       sizes: {type: array, items: {type: integer, minimum: 10}, minItems: 1, default: [50, 100, 200], description: model sizes of Fig 5}
       n_seeds: {type: integer, minimum: 2, default: 2, description: "fine-tuning seeds per RTT row (Table 4; paper 10)"}
@@ -578,10 +570,10 @@ properties:
       pretrained:
         type: object
         default:
-          musim: workflow/checkpoints/p2/musim.pt
-          nusim: workflow/checkpoints/p2/nusim.pt
-          musim_delay: workflow/checkpoints/p2/musim_delay.pt
-        description: "controller name -> committed model file (workflow/checkpoints/p2/)"
+          musim: workflow/checkpoints/musim/musim.pt
+          nusim: workflow/checkpoints/musim/nusim.pt
+          musim_delay: workflow/checkpoints/musim/musim_delay.pt
+        description: "controller name -> committed model file (workflow/checkpoints/musim/)"
         additionalProperties: {type: string, minLength: 1}
       openloop:
         type: object
@@ -709,7 +701,7 @@ properties:
     additionalProperties: false
     description: >
       P3 (Mitchell et al. 2021): lift states, Weibull/DTDM errors, FIR-beta deviations and their
-      relation. The lift kinematics filter is lift_filter.
+      relation. The lift kinematics filter is dtdm.lift_filter.
     properties:
       grasp: {type: string, default: unconstrained, description: grasp type analysed (lift table column grasp)}
       lift:
@@ -832,97 +824,105 @@ properties:
                 maxItems: 2
                 default: null
                 description: two subjects shown; null = those nearest the 25th and 75th percentiles of the DTDM error
-  robot:
-    type: object
-    additionalProperties: false
-    description: P3 robot lift with a shifting centre of mass (§2.6, §3.4)
-    properties:
-      seed: {type: integer, minimum: 0, description: "seeds priors, model and block placements"}
-      env:
+      lift_filter:
         type: object
         additionalProperties: false
-        description: FetchPickAndPlace with an elongated block whose centre of mass moves
+        description: Butterworth low-pass of the lift kinematics (P3 §2.4)
         properties:
-          block_half_size_m: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3, description: "half-extents (x long axis, y grasp axis, z)"}
-          block_mass_kg: {type: number, exclusiveMinimum: 0, description: "block mass (kg; FetchPickAndPlace 2)"}
-          torsional_friction: {type: number, minimum: 0, description: torsional friction (m) of the block's contacts}
-          com_pre_m: {type: number, description: centre-of-mass offset along x before the switch}
-          com_post_m: {type: number, description: centre-of-mass offset along x after the switch}
-          obj_range_m: {type: number, minimum: 0, maximum: 0.15, description: random block placement range}
-          start_offset_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: gripper start relative to the block}
-          lift_height_m: {type: number, exclusiveMinimum: 0, description: "height above rest the task asks for, the goal (m)"}
-          success_height_m: {type: number, exclusiveMinimum: 0, description: height that counts as lifted}
-          episode_steps: {type: integer, minimum: 1, description: steps per trial}
-      priors:
+          rate_hz: {type: number, exclusiveMinimum: 0, default: 150.0, description: "sampling rate of the kinematics (Hz; P3 150)"}
+          order: {type: integer, minimum: 1, default: 4, description: "filter order (P3 4)"}
+          cutoff_hz: {type: number, exclusiveMinimum: 0, default: 5.0, description: "cut-off frequency (Hz; P3 5)"}
+      robot:
         type: object
         additionalProperties: false
-        description: the two stochastic prior policies (centred / off-centre)
+        description: P3 robot lift with a shifting centre of mass (§2.6, §3.4)
         properties:
-          method: {type: string, enum: [behaviour_cloning, ddpg_her], description: "how the priors are trained: behaviour_cloning (SPEC decision, default and tiny profiles) or ddpg_her (the paper's DDPG + HER, stable-baselines3; settings in ddpg_her)"}
-          n_demo_episodes: {type: integer, minimum: 1, description: "behaviour cloning: scripted demonstrations per prior"}
-          demo_noise_std: {type: number, minimum: 0, description: "sd of the Gaussian noise on every demonstration action"}
-          foreign_fraction: {type: number, minimum: 0, maximum: 1, description: demonstrations starting from the other prior's grasp}
-          bc_steps: {type: integer, minimum: 1, description: "behaviour cloning: Adam steps per prior"}
-          bc_batch_size: {type: integer, minimum: 1, description: "behaviour cloning: transitions per step"}
-          bc_lr: {type: number, exclusiveMinimum: 0, description: "behaviour cloning: Adam step size"}
-          hidden: {type: integer, minimum: 1, description: "width of the two hidden layers of each prior policy"}
-          n_eval_episodes: {type: integer, minimum: 1, description: "episodes of the lift-rate check of each prior"}
-          ddpg_her:
+          seed: {type: integer, minimum: 0, description: "seeds priors, model and block placements"}
+          env:
             type: object
             additionalProperties: false
-            default: {}
-            description: >
-              DDPG + HER (method ddpg_her, stable-baselines3 DDPG and HerReplayBuffer) on the lift
-              as a goal task: reach the block lifted straight up with no roll. Defaults are the
-              paper profile's: OpenAI baselines' HER defaults (the paper's "defaults"), gamma from
-              the SB3 zoo's Fetch settings.
+            description: FetchPickAndPlace with an elongated block whose centre of mass moves
             properties:
-              total_timesteps: {type: integer, minimum: 1, default: 1000000, description: environment steps per prior (pick-and-place needs about 1e6)}
-              learning_starts: {type: integer, minimum: 1, default: 1000, description: "random-action steps before the first update (>= episode_steps)"}
-              learning_rate: {type: number, exclusiveMinimum: 0, default: 1.0e-3, description: Adam step size of actor and critic (baselines 1e-3)}
-              buffer_size: {type: integer, minimum: 1, default: 1000000, description: replay capacity in transitions (baselines 1e6)}
-              batch_size: {type: integer, minimum: 1, default: 256, description: transitions per update (baselines 256)}
-              gamma: {type: number, minimum: 0, maximum: 1, default: 0.95, description: discount (SB3 zoo Fetch + HER 0.95)}
-              tau: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.05, description: soft target update (baselines polyak 0.95)}
-              train_freq_episodes: {type: integer, minimum: 1, default: 2, description: episodes between updates (baselines 2 rollouts per cycle)}
-              gradient_steps: {type: integer, minimum: 1, default: 40, description: gradient steps per update (baselines n_batches 40)}
-              n_sampled_goal: {type: integer, minimum: 1, default: 4, description: relabelled goals per transition (baselines replay_k 4)}
-              goal_selection_strategy: {type: string, enum: [future, final, episode], default: future, description: where HER takes its goals from (baselines future)}
-              action_noise_std: {type: number, exclusiveMinimum: 0, default: 0.2, description: "sd of the Gaussian exploration noise (baselines noise_eps 0.2); also the prior's std under MPC"}
-              net_arch: {type: array, items: {type: integer, minimum: 1}, minItems: 1, default: [256, 256, 256], description: hidden widths of actor and critic (baselines 3 x 256)}
-              distance_threshold_m: {type: number, exclusiveMinimum: 0, default: 0.05, description: goal position tolerance (FetchPickAndPlace 0.05 m)}
-              roll_tolerance_deg: {type: number, exclusiveMinimum: 0, default: 5.0, description: goal roll tolerance (the subjects' error cue 5 deg)}
-              norm_episodes: {type: integer, minimum: 1, default: 10, description: random-action episodes whose states standardise the networks' input}
-      model:
-        type: object
-        additionalProperties: false
-        description: dynamics model (paper MLP 3 x 256, Adam 1e-3, batch 256, replay 1e6)
-        properties:
-          hidden: {type: integer, minimum: 1, description: "hidden width of the dynamics MLP (paper 256)"}
-          n_layers: {type: integer, minimum: 1, description: "hidden layers of the dynamics MLP (paper 3)"}
-          lr: {type: number, exclusiveMinimum: 0, description: "Adam step size of the dynamics model (paper 1e-3)"}
-          batch_size: {type: integer, minimum: 1, description: "transitions per update of the dynamics model (paper 256)"}
-          buffer_capacity: {type: integer, minimum: 1, description: "replay capacity in transitions (paper 1e6)"}
-      mpc:
-        type: object
-        additionalProperties: false
-        description: zeroth-order random-shooting MPC (paper 500 rollouts of 15 steps)
-        properties:
-          n_candidates: {type: integer, minimum: 1, description: "action sequences sampled from the priors per MPC step (paper 500)"}
-          horizon: {type: integer, minimum: 1, description: "steps of each sampled rollout (paper 15)"}
-          lift_weight: {type: number, minimum: 0, description: "rad per m of height shortfall added to sum |roll| (0 = paper's cost)"}
-      adaptation:
-        type: object
-        additionalProperties: false
-        description: the switch experiment
-        properties:
-          n_warmup_trials: {type: integer, minimum: 1, description: "trials driven by the priors alone before MPC, centred centre of mass"}
-          n_pre_trials: {type: integer, minimum: 1, description: "MPC trials before the switch (paper about 400 in all; Fig. 8)"}
-          n_post_trials: {type: integer, minimum: 1, description: "MPC trials per arm after the switch (Fig. 8)"}
-          updates_per_trial: {type: integer, minimum: 1, description: "Adam steps of the dynamics model after each trial"}
-          arms: {type: array, items: {type: string, enum: [none, mse, dtdm]}, minItems: 1, description: "arms run after the switch: none (model frozen), mse (paper eq. 8), dtdm (paper eq. 7)"}
-          replay: {type: string, enum: [since_switch, all], description: "transitions the post-switch updates sample: since_switch or all"}
-          reset_optimizer: {type: boolean, description: "start each updating arm with a fresh Adam instead of the pre-switch moments"}
-          reference_trials: {type: integer, minimum: 1, description: "last pre-switch trials that define W_i and the pre-switch error level"}
-          adapt_window: {type: integer, minimum: 1, description: "trials over which the median error decides trials-to-adapt"}
-          adapt_tolerance: {type: number, minimum: 0, description: "trials-to-adapt: the median error must fall to the pre-switch level x (1 + this)"}
+              block_half_size_m: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 3, maxItems: 3, description: "half-extents (x long axis, y grasp axis, z)"}
+              block_mass_kg: {type: number, exclusiveMinimum: 0, description: "block mass (kg; FetchPickAndPlace 2)"}
+              torsional_friction: {type: number, minimum: 0, description: torsional friction (m) of the block's contacts}
+              com_pre_m: {type: number, description: centre-of-mass offset along x before the switch}
+              com_post_m: {type: number, description: centre-of-mass offset along x after the switch}
+              obj_range_m: {type: number, minimum: 0, maximum: 0.15, description: random block placement range}
+              start_offset_m: {type: array, items: {type: number}, minItems: 2, maxItems: 2, description: gripper start relative to the block}
+              lift_height_m: {type: number, exclusiveMinimum: 0, description: "height above rest the task asks for, the goal (m)"}
+              success_height_m: {type: number, exclusiveMinimum: 0, description: height that counts as lifted}
+              episode_steps: {type: integer, minimum: 1, description: steps per trial}
+          priors:
+            type: object
+            additionalProperties: false
+            description: the two stochastic prior policies (centred / off-centre)
+            properties:
+              method: {type: string, enum: [behaviour_cloning, ddpg_her], description: "how the priors are trained: behaviour_cloning (SPEC decision, default and tiny profiles) or ddpg_her (the paper's DDPG + HER, stable-baselines3; settings in ddpg_her)"}
+              n_demo_episodes: {type: integer, minimum: 1, description: "behaviour cloning: scripted demonstrations per prior"}
+              demo_noise_std: {type: number, minimum: 0, description: "sd of the Gaussian noise on every demonstration action"}
+              foreign_fraction: {type: number, minimum: 0, maximum: 1, description: demonstrations starting from the other prior's grasp}
+              bc_steps: {type: integer, minimum: 1, description: "behaviour cloning: Adam steps per prior"}
+              bc_batch_size: {type: integer, minimum: 1, description: "behaviour cloning: transitions per step"}
+              bc_lr: {type: number, exclusiveMinimum: 0, description: "behaviour cloning: Adam step size"}
+              hidden: {type: integer, minimum: 1, description: "width of the two hidden layers of each prior policy"}
+              n_eval_episodes: {type: integer, minimum: 1, description: "episodes of the lift-rate check of each prior"}
+              ddpg_her:
+                type: object
+                additionalProperties: false
+                default: {}
+                description: >
+                  DDPG + HER (method ddpg_her, stable-baselines3 DDPG and HerReplayBuffer) on the lift
+                  as a goal task: reach the block lifted straight up with no roll. Defaults are the
+                  paper profile's: OpenAI baselines' HER defaults (the paper's "defaults"), gamma from
+                  the SB3 zoo's Fetch settings.
+                properties:
+                  total_timesteps: {type: integer, minimum: 1, default: 1000000, description: environment steps per prior (pick-and-place needs about 1e6)}
+                  learning_starts: {type: integer, minimum: 1, default: 1000, description: "random-action steps before the first update (>= episode_steps)"}
+                  learning_rate: {type: number, exclusiveMinimum: 0, default: 1.0e-3, description: Adam step size of actor and critic (baselines 1e-3)}
+                  buffer_size: {type: integer, minimum: 1, default: 1000000, description: replay capacity in transitions (baselines 1e6)}
+                  batch_size: {type: integer, minimum: 1, default: 256, description: transitions per update (baselines 256)}
+                  gamma: {type: number, minimum: 0, maximum: 1, default: 0.95, description: discount (SB3 zoo Fetch + HER 0.95)}
+                  tau: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.05, description: soft target update (baselines polyak 0.95)}
+                  train_freq_episodes: {type: integer, minimum: 1, default: 2, description: episodes between updates (baselines 2 rollouts per cycle)}
+                  gradient_steps: {type: integer, minimum: 1, default: 40, description: gradient steps per update (baselines n_batches 40)}
+                  n_sampled_goal: {type: integer, minimum: 1, default: 4, description: relabelled goals per transition (baselines replay_k 4)}
+                  goal_selection_strategy: {type: string, enum: [future, final, episode], default: future, description: where HER takes its goals from (baselines future)}
+                  action_noise_std: {type: number, exclusiveMinimum: 0, default: 0.2, description: "sd of the Gaussian exploration noise (baselines noise_eps 0.2); also the prior's std under MPC"}
+                  net_arch: {type: array, items: {type: integer, minimum: 1}, minItems: 1, default: [256, 256, 256], description: hidden widths of actor and critic (baselines 3 x 256)}
+                  distance_threshold_m: {type: number, exclusiveMinimum: 0, default: 0.05, description: goal position tolerance (FetchPickAndPlace 0.05 m)}
+                  roll_tolerance_deg: {type: number, exclusiveMinimum: 0, default: 5.0, description: goal roll tolerance (the subjects' error cue 5 deg)}
+                  norm_episodes: {type: integer, minimum: 1, default: 10, description: random-action episodes whose states standardise the networks' input}
+          model:
+            type: object
+            additionalProperties: false
+            description: dynamics model (paper MLP 3 x 256, Adam 1e-3, batch 256, replay 1e6)
+            properties:
+              hidden: {type: integer, minimum: 1, description: "hidden width of the dynamics MLP (paper 256)"}
+              n_layers: {type: integer, minimum: 1, description: "hidden layers of the dynamics MLP (paper 3)"}
+              lr: {type: number, exclusiveMinimum: 0, description: "Adam step size of the dynamics model (paper 1e-3)"}
+              batch_size: {type: integer, minimum: 1, description: "transitions per update of the dynamics model (paper 256)"}
+              buffer_capacity: {type: integer, minimum: 1, description: "replay capacity in transitions (paper 1e6)"}
+          mpc:
+            type: object
+            additionalProperties: false
+            description: zeroth-order random-shooting MPC (paper 500 rollouts of 15 steps)
+            properties:
+              n_candidates: {type: integer, minimum: 1, description: "action sequences sampled from the priors per MPC step (paper 500)"}
+              horizon: {type: integer, minimum: 1, description: "steps of each sampled rollout (paper 15)"}
+              lift_weight: {type: number, minimum: 0, description: "rad per m of height shortfall added to sum |roll| (0 = paper's cost)"}
+          adaptation:
+            type: object
+            additionalProperties: false
+            description: the switch experiment
+            properties:
+              n_warmup_trials: {type: integer, minimum: 1, description: "trials driven by the priors alone before MPC, centred centre of mass"}
+              n_pre_trials: {type: integer, minimum: 1, description: "MPC trials before the switch (paper about 400 in all; Fig. 8)"}
+              n_post_trials: {type: integer, minimum: 1, description: "MPC trials per arm after the switch (Fig. 8)"}
+              updates_per_trial: {type: integer, minimum: 1, description: "Adam steps of the dynamics model after each trial"}
+              arms: {type: array, items: {type: string, enum: [none, mse, dtdm]}, minItems: 1, description: "arms run after the switch: none (model frozen), mse (paper eq. 8), dtdm (paper eq. 7)"}
+              replay: {type: string, enum: [since_switch, all], description: "transitions the post-switch updates sample: since_switch or all"}
+              reset_optimizer: {type: boolean, description: "start each updating arm with a fresh Adam instead of the pre-switch moments"}
+              reference_trials: {type: integer, minimum: 1, description: "last pre-switch trials that define W_i and the pre-switch error level"}
+              adapt_window: {type: integer, minimum: 1, description: "trials over which the median error decides trials-to-adapt"}
+              adapt_tolerance: {type: number, minimum: 0, description: "trials-to-adapt: the median error must fall to the pre-switch level x (1 + this)"}

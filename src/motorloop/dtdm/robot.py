@@ -1,8 +1,8 @@
 """P3 robot experiment (§2.6, §3.4): the lift environment of the config, the prior policies,
 their file, and the adaptation run across the centre-of-mass switch.
 
-The config blocks are ``robot.env``, ``robot.priors``, ``robot.model``, ``robot.mpc`` and
-``robot.adaptation``; the trainers are the generic ones of :mod:`motorloop.train`.
+The config blocks are ``dtdm.robot.env``, ``dtdm.robot.priors``, ``dtdm.robot.model``, ``dtdm.robot.mpc`` and
+``dtdm.robot.adaptation``; the trainers are the generic ones of :mod:`motorloop.train`.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ PRIORS_FORMAT = "motorloop-dtdm-priors-1"
 
 
 def lift_env(env: Mapping, com_offset: float = 0.0) -> LiftEnv:
-    """The lift environment of the config block ``robot.env``, its block's COM at ``com_offset``."""
+    """The lift environment of the config block ``dtdm.robot.env``, its block's COM at ``com_offset``."""
     block = BlockSpec(half_size=tuple(env["block_half_size_m"]), mass=env["block_mass_kg"],
                       torsional_friction=env["torsional_friction"])
     return LiftEnv(block, com_offset=com_offset, obj_range=env["obj_range_m"],
@@ -49,26 +49,26 @@ def _ddpg_her_priors(env, com_offsets, episode_steps, priors, seed):
     try:
         settings = DDPGHERSettings.from_config(priors.get("ddpg_her", {}))
     except (TypeError, ValueError) as err:
-        raise InputError("config", "robot.priors.ddpg_her", str(err)) from None
+        raise InputError("config", "dtdm.robot.priors.ddpg_her", str(err)) from None
     return train_prior_policies_ddpg_her(env, settings, com_offsets=com_offsets,
                                          episode_steps=episode_steps,
                                          n_eval_episodes=priors["n_eval_episodes"], seed=seed)
 
 
-#: ``robot.priors.method`` -> its trainer (env, com_offsets, episode_steps, priors, seed)
+#: ``dtdm.robot.priors.method`` -> its trainer (env, com_offsets, episode_steps, priors, seed)
 PRIOR_METHODS = {"behaviour_cloning": _clone_priors, "ddpg_her": _ddpg_her_priors}
 
 
 def train_priors(env: Mapping, priors: Mapping, seed: int
                  ) -> tuple[list[GaussianPolicy], xr.Dataset]:
-    """The centred and the off-centre prior policy, trained as ``robot.priors.method`` says.
+    """The centred and the off-centre prior policy, trained as ``dtdm.robot.priors.method`` says.
 
     Parameters
     ----------
     env : mapping
-        The config block ``robot.env`` (the two COMs are ``com_pre_m`` and ``com_post_m``).
+        The config block ``dtdm.robot.env`` (the two COMs are ``com_pre_m`` and ``com_post_m``).
     priors : mapping
-        The config block ``robot.priors``.
+        The config block ``dtdm.robot.priors``.
     seed : int
 
     Returns
@@ -84,7 +84,7 @@ def train_priors(env: Mapping, priors: Mapping, seed: int
         For an unknown method or bad DDPG + HER settings, naming the config key.
     """
     if priors["method"] not in PRIOR_METHODS:
-        raise InputError("config", "robot.priors.method",
+        raise InputError("config", "dtdm.robot.priors.method",
                          f"{priors['method']!r} is not available; use one of "
                          f"{sorted(PRIOR_METHODS)}")
     return PRIOR_METHODS[priors["method"]](
@@ -125,7 +125,7 @@ def adapt_to_com_switch(priors: Sequence[GaussianPolicy], env: Mapping, model: M
     priors : sequence of GaussianPolicy
         From :func:`train_priors` (or :func:`load_priors`).
     env, model, mpc, adaptation : mapping
-        The config blocks ``robot.env``, ``robot.model``, ``robot.mpc``, ``robot.adaptation``.
+        The config blocks ``dtdm.robot.env``, ``dtdm.robot.model``, ``dtdm.robot.mpc``, ``dtdm.robot.adaptation``.
     seed : int
 
     Returns

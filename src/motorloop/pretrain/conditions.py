@@ -1,4 +1,4 @@
-"""The reach conditions of P1's tasks (P1 §2.2, Table 2) from the ``p1.tasks`` config block.
+"""The reach conditions of P1's tasks (P1 §2.2, Table 2) from the ``pretrain.tasks`` config block.
 
 Training draws batches from :func:`training_sampler`; evaluation and the activity compared with
 the monkeys use the test sets of :func:`evaluation_conditions`. A layout that the task builders
@@ -39,7 +39,7 @@ def layout_error(key: str) -> Iterator[None]:
     Parameters
     ----------
     key : str
-        The config key the message names, e.g. ``p1.tasks.co_single``.
+        The config key the message names, e.g. ``pretrain.tasks.co_single``.
 
     Raises
     ------
@@ -60,8 +60,8 @@ def _rings(layout: dict) -> dict:
             "radii": tuple(layout["radii_m"]), "reach_duration_s": layout["reach_s"]}
 
 
-def co_conditions(layout: dict, key: str = "p1.tasks.co_single") -> Conditions:
-    """Centre-out reaches of a ``p1.tasks.co_*`` block (rings around each centre).
+def co_conditions(layout: dict, key: str = "pretrain.tasks.co_single") -> Conditions:
+    """Centre-out reaches of a ``pretrain.tasks.co_*`` block (rings around each centre).
 
     Parameters
     ----------
@@ -75,7 +75,7 @@ def co_conditions(layout: dict, key: str = "p1.tasks.co_single") -> Conditions:
 
 
 def dr_conditions(layout: dict, key: str) -> Conditions:
-    """Double reaches of a ``p1.tasks.dr_*`` block (two targets per trial).
+    """Double reaches of a ``pretrain.tasks.dr_*`` block (two targets per trial).
 
     Parameters
     ----------
@@ -95,7 +95,7 @@ def joint_grid_conditions(tasks: dict, density: str, dt: float) -> Conditions:
     Parameters
     ----------
     tasks : dict
-        ``p1.tasks`` (or the part of it a model reads): ``densities`` (grid spacing in degrees by
+        ``pretrain.tasks`` (or the part of it a model reads): ``densities`` (grid spacing in degrees by
         density name), ``speeds_m_s``, ``distance_range_m``, ``shoulder_range_deg``,
         ``elbow_range_deg``.
     density : str
@@ -103,7 +103,7 @@ def joint_grid_conditions(tasks: dict, density: str, dt: float) -> Conditions:
     dt : float
         Time step (s) of the reach durations.
     """
-    with layout_error("p1.tasks.densities"):
+    with layout_error("pretrain.tasks.densities"):
         return grid_conditions(tasks["densities"][density], speeds=tuple(tasks["speeds_m_s"]),
                                distance_range=tuple(tasks["distance_range_m"]),
                                shoulder_range_deg=tuple(tasks["shoulder_range_deg"]),
@@ -127,7 +127,7 @@ def trial_timing(timing: dict, dt: float, delay: tuple[float, float] | None = No
 
 
 def _rtt_sequences(n: int, rng: np.random.Generator, rtt: dict, dt: float) -> Conditions:
-    """``n`` random target touch sequences of a ``p1.tasks.rtt`` block."""
+    """``n`` random target touch sequences of a ``pretrain.tasks.rtt`` block."""
     return rtt_conditions(n, rng, n_targets=rtt["n_targets"],
                           distance_range=tuple(rtt["distance_range_m"]), speed=rtt["speed_m_s"],
                           dt=dt)
@@ -146,9 +146,9 @@ def training_sampler(spec: ModelSpec, tasks: dict, block: dict,
     spec : ModelSpec
         The model: its ``task`` (and ``density`` for the grid) picks the conditions.
     tasks : dict
-        ``p1.tasks`` (or :func:`motorloop.pretrain.registry.task_settings` of the model).
+        ``pretrain.tasks`` (or :func:`motorloop.pretrain.registry.task_settings` of the model).
     block : dict
-        The task's ``p1.training.tasks`` block: ``batch_size`` (None: every condition, in order,
+        The task's ``pretrain.training.tasks`` block: ``batch_size`` (None: every condition, in order,
         once per batch; for RTT one fresh sequence).
     dt : float
         Model time step (s).
@@ -173,10 +173,10 @@ def training_sampler(spec: ModelSpec, tasks: dict, block: dict,
         conditions = joint_grid_conditions(tasks, spec.density, dt)
         catch = tasks["catch_fraction"]
     elif spec.task.startswith("co"):
-        conditions = co_conditions(tasks[spec.task], f"p1.tasks.{spec.task}")
+        conditions = co_conditions(tasks[spec.task], f"pretrain.tasks.{spec.task}")
         catch = tasks["catch_fraction"]
     else:
-        conditions, catch = dr_conditions(tasks[spec.task], f"p1.tasks.{spec.task}"), 0.0
+        conditions, catch = dr_conditions(tasks[spec.task], f"pretrain.tasks.{spec.task}"), 0.0
     timing = trial_timing(tasks["timing"], dt)
 
     def sample(rng):
@@ -193,11 +193,11 @@ def evaluation_conditions(name: str, tasks: dict, evaluation: dict, dt: float, s
     ----------
     name : str
         ``grid`` (the dense joint grid), ``cartesian``, ``random`` (random point pairs), ``co``
-        (centre-out, ``p1.tasks.co_single``), ``dr`` (double reaches with a turn) or ``rtt``.
+        (centre-out, ``pretrain.tasks.co_single``), ``dr`` (double reaches with a turn) or ``rtt``.
     tasks : dict
-        ``p1.tasks`` (or :func:`motorloop.pretrain.registry.evaluation_settings` of the model).
+        ``pretrain.tasks`` (or :func:`motorloop.pretrain.registry.evaluation_settings` of the model).
     evaluation : dict
-        ``p1.evaluation``: ``cartesian_spacing_m``, ``n_random``, ``dr_conditions``,
+        ``pretrain.evaluation``: ``cartesian_spacing_m``, ``n_random``, ``dr_conditions``,
         ``rtt_sequences``.
     dt : float
         Model time step (s).
@@ -226,7 +226,7 @@ def evaluation_conditions(name: str, tasks: dict, evaluation: dict, dt: float, s
         return co_conditions(tasks["co_single"]), timing
     if name == "dr":
         d = evaluation["dr_conditions"]
-        with layout_error("p1.evaluation.dr_conditions"):
+        with layout_error("pretrain.evaluation.dr_conditions"):
             return double_reach_turn_conditions(
                 tuple(d["centre_joint_deg"]), d["radius_m"], d["n_directions"],
                 tuple(d["separations_deg"]), d["reach_s"]), timing

@@ -1,5 +1,5 @@
 """P1's controllers: one built from its :class:`~motorloop.pretrain.registry.ModelSpec` and the
-``p1.model`` block, started from its parent or from a committed checkpoint, trained on its task
+``pretrain.model`` block, started from its parent or from a committed checkpoint, trained on its task
 (P1 §2.2, Table 2), and loaded back from its model file.
 
 A model file is a checkpoint of :func:`motorloop.train.supervised.save_checkpoint` whose ``meta``
@@ -42,7 +42,7 @@ def new_controller(spec: ModelSpec, model: dict, seed: int) -> Controller:
     spec : ModelSpec
         Gives the number of RNN units and of task inputs.
     model : dict
-        ``p1.model``: the RNN's ``frac_exc``, ``tau_s``, ``dt_s``, ``sigma_rec``,
+        ``pretrain.model``: the RNN's ``frac_exc``, ``tau_s``, ``dt_s``, ``sigma_rec``,
         ``noise_scaling``, ``spectral_radius``, ``b_out_init``, ``h0_std``, ``enforce_dale``; the
         task net's ``task_hidden`` and ``task_outputs``; the arm's ``feedback_noise``.
     seed : int
@@ -101,7 +101,7 @@ def check_pretrained(path, controller: Controller, meta: dict) -> dict:
     Parameters
     ----------
     path : path-like
-        The checkpoint (``p1.pretrained``).
+        The checkpoint (``pretrain.pretrained``).
     controller : Controller
         The model this run trains, for the shapes.
     meta : dict
@@ -123,7 +123,7 @@ def check_pretrained(path, controller: Controller, meta: dict) -> dict:
         if theirs.get(key) != meta[key]:
             raise InputError(path, f"meta.{key}", f"the checkpoint was trained with "
                              f"{theirs.get(key)!r}, this run has {meta[key]!r}; retrain it "
-                             "(remove it from p1.pretrained) or use matching settings")
+                             "(remove it from pretrain.pretrained) or use matching settings")
     return state
 
 
@@ -141,7 +141,7 @@ def train_controller(controller: Controller, spec: ModelSpec, tasks: dict, train
     tasks : dict
         The model's :func:`motorloop.pretrain.registry.task_settings`.
     training : dict
-        ``p1.training``: ``lr``, ``grad_clip``, ``checkpoint_every``, ``position_window``,
+        ``pretrain.training``: ``lr``, ``grad_clip``, ``checkpoint_every``, ``position_window``,
         ``muscle_loss``, the loss ``weights`` by Table 2 column and the task's batch block in
         ``tasks``.
     dt : float

@@ -33,7 +33,7 @@ def behaviour_on_test_sets(controller: Controller, spec: ModelSpec, test_sets: M
         Test set name (:func:`motorloop.pretrain.conditions.evaluation_conditions`) -> the seed
         of its random draws and of its trials.
     tasks, evaluation : dict
-        The model's ``p1.tasks`` settings and ``p1.evaluation``.
+        The model's ``pretrain.tasks`` settings and ``pretrain.evaluation``.
     dt : float
         Model time step (s).
 
@@ -68,7 +68,7 @@ def recorded_task_activity(controller: Controller, spec: ModelSpec, tasks: dict,
     Parameters
     ----------
     tasks, evaluation : dict
-        The model's ``p1.tasks`` settings and ``p1.evaluation`` (its ``timing`` is the
+        The model's ``pretrain.tasks`` settings and ``pretrain.evaluation`` (its ``timing`` is the
         recordings' trial timing; ``step_s`` their time step; ``onset_threshold``).
     dt : float
         Model time step (s).

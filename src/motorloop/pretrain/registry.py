@@ -81,7 +81,7 @@ def model_specs(p1: dict) -> dict[str, ModelSpec]:
     Parameters
     ----------
     p1 : dict
-        The validated ``config["p1"]``: uses ``seed``, ``model.n_units``, ``tasks.densities``,
+        The validated ``config["pretrain"]``: uses ``seed``, ``model.n_units``, ``tasks.densities``,
         ``sizes`` and ``n_seeds``.
     """
     base_seed, n_units = int(p1["seed"]), int(p1["model"]["n_units"])
@@ -97,7 +97,7 @@ def model_specs(p1: dict) -> dict[str, ModelSpec]:
     for density in densities:
         add(f"sr_{density}", "grid", density=density)
     if "dense" not in densities:
-        raise ValueError("p1.tasks.densities must include 'dense' (the reference SR model)")
+        raise ValueError("pretrain.tasks.densities must include 'dense' (the reference SR model)")
     for size in p1["sizes"]:
         if int(size) != n_units:
             add(f"sr_dense_n{int(size)}", "grid", units=int(size), density="dense")
@@ -152,7 +152,7 @@ def reverse_transfer_models() -> dict[str, list[str]]:
 
 
 def task_settings(spec: ModelSpec, tasks: dict) -> dict:
-    """The part of ``p1.tasks`` that a model's training reads (a rule parameter, so that editing
+    """The part of ``pretrain.tasks`` that a model's training reads (a rule parameter, so that editing
     one task's settings retrains exactly the models of that task)."""
     if spec.task == "grid":
         keys = ("speeds_m_s", "distance_range_m", "shoulder_range_deg", "elbow_range_deg",
@@ -173,7 +173,7 @@ def behaviour_test_sets(spec: ModelSpec) -> list[str]:
 
 
 def evaluation_settings(spec: ModelSpec, tasks: dict) -> dict:
-    """The part of ``p1.tasks`` that a model's test sets read (:func:`behaviour_test_sets` and
+    """The part of ``pretrain.tasks`` that a model's test sets read (:func:`behaviour_test_sets` and
     its comparison task), so that editing one task re-evaluates only the models that use it."""
     sets = {*behaviour_test_sets(spec), spec.comparison_task}
     keys = ["timing"]

@@ -17,7 +17,7 @@ log = logging.getLogger("motorloop")
 
 def train_prior_policies(inputs, outputs, params):
     """Train the centred and the off-centre prior policy (behaviour cloning or DDPG + HER, as
-    ``robot.priors.method`` says); report their lift success rates."""
+    ``dtdm.robot.priors.method`` says); report their lift success rates."""
     import torch
 
     from motorloop.dtdm.robot import save_priors, train_priors

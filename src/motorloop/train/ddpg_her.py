@@ -70,7 +70,7 @@ _GOAL_STRATEGIES = ("future", "final", "episode")
 
 @dataclass(frozen=True)
 class DDPGHERSettings:
-    """DDPG + HER settings (config ``robot.priors.ddpg_her``); defaults are the paper profile's.
+    """DDPG + HER settings (config ``dtdm.robot.priors.ddpg_her``); defaults are the paper profile's.
 
     Attributes
     ----------

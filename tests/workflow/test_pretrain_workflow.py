@@ -1,0 +1,89 @@
+"""The P1 stage on the tiny profile: every output of the results contract, tables that hold what
+the paper reports, activity in the recordings' schema, and reruns limited to what changed."""
+
+import re
+
+import pandas as pd
+import pytest
+import torch
+import yaml
+
+from motorloop.io.artifacts import read_artifact
+from motorloop.pretrain.registry import model_specs, table3_models
+from tests.conftest import ROOT
+from tests.workflow.conftest import snakemake
+
+pytestmark = pytest.mark.workflow
+P1 = "results/p1_pretrain"
+
+
+@pytest.fixture(scope="module")
+def p1_tiny():
+    config = yaml.safe_load((ROOT / "config.yaml").read_text())["pretrain"]
+    tiny = yaml.safe_load((ROOT / "profiles/tiny.yaml").read_text())["pretrain"]
+
+    def merge(base, over):
+        for key, value in over.items():
+            base[key] = merge(base[key], value) if isinstance(value, dict) and isinstance(
+                base.get(key), dict) else value
+        return base
+    return merge(config, tiny)
+
+
+def test_every_model_is_trained_evaluated_and_logged(tiny_run, p1_tiny):
+    for name, spec in model_specs(p1_tiny).items():
+        state = torch.load(tiny_run / P1 / "models" / f"{name}.pt", weights_only=True)
+        assert state["meta"]["name"] == name
+        assert state["batch"] == p1_tiny["training"]["tasks"][spec.task]["n_batches"]
+        curves = read_artifact(tiny_run / P1 / "models" / f"{name}_curves.nc")
+        assert curves.sizes["batch"] == state["batch"]
+        behaviour = read_artifact(tiny_run / P1 / "behaviour" / f"{name}.nc")
+        assert (behaviour["endpoint_error"] >= 0).all()
+        assert (tiny_run / "results/logs/train_model" / f"{name}.log").stat().st_size
+    for n in range(3, 8):
+        assert (tiny_run / P1 / "figures" / f"fig{n}.png").is_file()
+
+
+def test_model_activity_has_the_recordings_time_grid(tiny_run):
+    model = read_artifact(tiny_run / P1 / "activity/sr_dense.nc",
+                          dims={"rates": ("condition", "time", "unit")})
+    session = read_artifact(tiny_run / "results/neural/sessions/C_co_1.nc",
+                            dims={"rates": ("condition", "time", "unit")})
+    assert model.sizes["condition"] == session.sizes["condition"]
+    assert model["time"].values == pytest.approx(session["time"].values)
+    dr = read_artifact(tiny_run / P1 / "activity/dr_multi_sr.nc")
+    recorded = read_artifact(tiny_run / "results/neural/sessions/C_dr.nc")
+    assert dr["rates"].shape[:2] == recorded["rates"].shape[:2]
+
+
+def test_table3_has_every_row_for_both_monkeys_with_raw_and_holm_p(tiny_run, p1_tiny):
+    table = pd.read_csv(tiny_run / P1 / "tables/table3.csv")
+    assert set(table.monkey) == {"C", "M"}
+    assert list(table[table.monkey == "C"].model) == ["monkey", *table3_models(p1_tiny)]
+    models = table[table.model != "monkey"]
+    assert models.p.between(0, 1).all() and (models.p_holm >= models.p - 1e-12).all()
+    assert (table.ci_low <= table["mean"]).all() and (table["mean"] <= table.ci_high).all()
+    assert table.groupby("monkey").friedman_chi2.nunique().eq(1).all()
+
+
+def test_table4_and_the_family_dr_and_reverse_transfer_tables(tiny_run):
+    table4 = pd.read_csv(tiny_run / P1 / "tables/table4.csv")
+    assert list(table4.row) == ["sr_dense", "sr_moderate", "sr_sparse", "scratch"]
+    assert (table4.n_seeds == 2).all() and table4.kruskal_p.between(0, 1).all()
+    families = pd.read_csv(tiny_run / P1 / "tables/families.csv")
+    assert set(families.family) == {"SR", "CO"} and set(families.method) == {"dsa", "cca"}
+    dr = pd.read_csv(tiny_run / P1 / "tables/dr_dsa.csv")
+    assert set(dr.model) == {"dr_single_sr", "dr_multi_sr", "dr_single_scratch",
+                             "dr_multi_scratch"}
+    reverse = pd.read_csv(tiny_run / P1 / "tables/reverse_transfer.csv")
+    assert set(reverse.model) == {"co_from_dr_single", "co_from_dr_multi", "co_tuned", "sr_dense"}
+    assert set(reverse.monkey) == {"C", "M"} and set(reverse.method) == {"dsa", "cca"}
+    assert len(reverse) == 4 * 2 * 2 and (reverse.n_sessions > 0).all()
+
+
+def test_changing_the_rtt_task_retrains_only_the_rtt_models(repo_copy, tiny_run, p1_tiny):
+    result = snakemake(repo_copy, tiny_run, "-n", "--config", "pretrain={tasks: {rtt: {speed_m_s: 0.3}}}")
+    touched = set(re.findall(r"wildcards: model=(\w+)", result.stdout))
+    rtt = {name for name in model_specs(p1_tiny) if name.startswith("rtt_")}
+    assert touched == rtt
+    assert re.search(rf"^train_model\s+{len(rtt)}$", result.stdout, re.M)
