@@ -1,15 +1,15 @@
-"""Figure 8 of P3 (robot adaptation) and the robot table, from the output of `run_adaptation`."""
+"""Figure 8 of P3 (robot adaptation), from the output of `run_adaptation`."""
 
 from __future__ import annotations
 
 import numpy as np
-import pandas as pd
 import xarray as xr
 from matplotlib.patches import Patch
 
+from motorloop.dtdm.robot import check_adaptation
 from motorloop.figures.style import legend_outside, new_figure, styled
 
-__all__ = ["fig8_data", "plot_dtdm_fig8", "robot_table"]
+__all__ = ["fig8_data", "plot_dtdm_fig8"]
 
 # Paper colours: red = centred model and weight, green = not updated, blue = updated.
 CONTROLLERS = {
@@ -18,14 +18,6 @@ CONTROLLERS = {
     "mse": ("updated (MSE), off-centre weight", "tab:grey"),
     "dtdm": ("updated (DTDM), off-centre weight", "tab:blue"),
 }
-
-
-def _check(ds: xr.Dataset):
-    missing = {"model_error", "abs_roll_deg", "trials_to_adapt"} - set(ds.data_vars)
-    if missing:
-        raise ValueError(f"adaptation dataset: missing variables {sorted(missing)}")
-    if "switch_trial" not in ds.attrs or "adapt_window" not in ds.attrs:
-        raise ValueError("adaptation dataset: attrs switch_trial and adapt_window are required")
 
 
 def fig8_data(ds: xr.Dataset) -> xr.Dataset:
@@ -46,7 +38,7 @@ def fig8_data(ds: xr.Dataset) -> xr.Dataset:
         ``model_error`` (arm, trial), ``abs_roll_deg`` (controller, time), ``abs_roll_sem``
         (controller, time); attrs ``switch_trial``.
     """
-    _check(ds)
+    check_adaptation(ds)
     switch, window = int(ds.attrs["switch_trial"]), int(ds.attrs["adapt_window"])
     dt = float(ds.attrs.get("control_dt_s", 1.0))
     n_trials = ds.sizes["trial"]
@@ -102,34 +94,3 @@ def plot_dtdm_fig8(data: xr.Dataset):
     legend_outside(bottom, handles=[*bottom.get_legend_handles_labels()[0],
                                     Patch(color="0.5", alpha=0.2, label="± SEM")])
     return fig
-
-
-def robot_table(ds: xr.Dataset, priors: xr.Dataset | None = None) -> pd.DataFrame:
-    """One row per arm: error before/after, trials to adapt, mean |roll| and lift rate after.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        Output of `run_adaptation`.
-    priors : xarray.Dataset, optional
-        Report of `train_prior_policies`; adds each prior's lift success rate as a column.
-
-    Returns
-    -------
-    pandas.DataFrame
-    """
-    _check(ds)
-    table = pd.DataFrame({
-        "arm": [str(a) for a in ds["arm"].values],
-        "error_pre": float(ds["error_pre"]),
-        "error_post_last": ds["error_post_last"].values,
-        "trials_to_adapt": ds["trials_to_adapt"].values,
-        "mean_abs_roll_pre_deg": float(ds["mean_abs_roll_pre_deg"]),
-        "mean_abs_roll_post_deg": ds["mean_abs_roll_post_deg"].values,
-        "lift_rate_post": ds["lift_rate_post"].values,
-        "seed": int(ds.attrs["seed"]),
-    })
-    if priors is not None:
-        for name, rate in zip(priors["prior"].values, priors["success_rate"].values):
-            table[f"prior_success_{name}"] = float(rate)
-    return table
