@@ -264,6 +264,9 @@ pretrain:
   pretrained_batches: 0
   sizes: [50, 100, 200]       # Fig. 5 model sizes
   n_seeds: 2                  # Table 4 (paper: 10)
+  # Holm's family-wise error rate (P1 §2.3.5), and the flags of decisions whose bootstrap p
+  # lies within near_alpha_se Monte-Carlo standard errors of it (tables: near_alpha)
+  statistics: {alpha: 0.05, near_alpha_se: 2.0}
   evaluation:
     n_random: 200               # held-out random reaches
     cartesian_spacing_m: 0.1

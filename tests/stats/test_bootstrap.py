@@ -8,6 +8,8 @@ from scipy import stats
 from motorloop.stats.bootstrap import (
     bootstrap_mean,
     bootstrap_p_value,
+    near_alpha,
+    p_mc_se,
     p_resolution,
     p_text,
     paired_bootstrap,
@@ -269,3 +271,36 @@ def test_rejects_bad_options(kwargs, match):
 def test_p_value_rejects_mismatched_shapes():
     with pytest.raises(ValueError, match="shaped"):
         bootstrap_p_value(np.zeros((2, 10)), np.zeros(3))
+
+
+# --------------------------------------------------------------------------- Monte-Carlo error of p
+
+
+def test_p_mc_se_is_the_binomial_error_of_twice_a_fraction():
+    # p = 2 q with q a fraction of n_boot draws: SE = 2 sqrt(q (1 - q) / n_boot)
+    p = xr.DataArray([0.05, 0.4, 1.0], dims="row")
+    q = p.values / 2
+    np.testing.assert_allclose(p_mc_se(p, 10_000), 2 * np.sqrt(q * (1 - q) / 10_000))
+
+
+def test_p_mc_se_of_p_zero_is_that_of_the_resolution():
+    se = p_mc_se(xr.DataArray([0.0, 2 / 500], dims="row"), 500)
+    assert float(se[0]) == float(se[1]) > 0
+
+
+def test_p_mc_se_matches_the_spread_of_p_over_seeds():
+    # values whose bootstrap p is near 0.1: its SD over 300 seeds estimates its Monte-Carlo SE
+    values = xr.DataArray(SESSIONS[None, :] - SESSIONS.mean() + 0.2, dims=("row", "session"))
+    reference = xr.zeros_like(values)
+    ps = np.array([float(paired_bootstrap(values, reference, n_boot=400, seed=s)["p"][0])
+                   for s in range(300)])
+    se = float(p_mc_se(xr.DataArray([ps.mean()]), 400)[0])
+    assert 0.05 < ps.mean() < 0.5
+    assert np.std(ps, ddof=1) == pytest.approx(se, rel=0.2)
+
+
+def test_near_alpha_flags_p_within_the_band_around_alpha():
+    p = xr.DataArray([0.045, 0.055, 0.03, 0.08, np.nan], dims="row")
+    se = xr.DataArray([0.003, 0.003, 0.003, 0.003, np.nan], dims="row")
+    assert near_alpha(p, se, 0.05).values.tolist() == [True, True, False, False, False]
+    assert near_alpha(p, se, 0.05, width=0.5).values.tolist() == [False] * 5

@@ -11,6 +11,7 @@ from motorloop.stats.rank_tests import (
     anderson_darling_resampled,
     friedman,
     holm,
+    holm_near_alpha,
     iman_davenport,
     kruskal_wallis,
     weibull_goodness_of_fit,
@@ -115,6 +116,28 @@ def test_holm_corrects_each_family_separately():
     ds = holm(p, dim="model")
     np.testing.assert_allclose(ds["p_holm"].isel(monkey=1), [0.003, 0.4, 0.5])
     assert ds["p_holm"].dims == ("monkey", "model")
+
+
+def _holm_reject(p, alpha=0.05):
+    return multipletests(np.clip(p, 0, 1), alpha=alpha, method="holm")[0]
+
+
+def test_holm_near_alpha_agrees_with_statsmodels_at_the_ends_of_every_band():
+    # sorted thresholds 0.05/3, 0.05/2, 0.05: the first p sits at its threshold, so the first
+    # and, by the step-down, the ones after it may go either way
+    p = np.array([0.016, 0.02, 0.3])
+    se = np.full(3, 0.001)
+    near = holm_near_alpha(xr.DataArray(p, dims="comparison"),
+                           xr.DataArray(se, dims="comparison"))
+    expected = _holm_reject(p - 2 * se) != _holm_reject(p + 2 * se)
+    np.testing.assert_array_equal(near, expected)
+    assert near.values.tolist() == [True, True, False]
+
+
+def test_holm_near_alpha_is_false_far_from_every_threshold():
+    p = xr.DataArray([[0.001, 0.2, 0.5], [0.0, 0.004, 0.9]], dims=("monkey", "comparison"))
+    near = holm_near_alpha(p, xr.full_like(p, 0.001), alpha=0.05)
+    assert not near.any() and near.dims == ("monkey", "comparison")
 
 
 def test_holm_rejects_p_outside_unit_interval():

@@ -115,41 +115,56 @@ def test_a_recording_with_fewer_than_ten_units_is_refused(tmp_path):
     assert not (tmp_path / "out.nc").exists()
 
 
-def _scores(path, model, sessions, scores):
+def _scores(path, model, sessions, scores, method="cca", family="SR"):
     ds = xr.Dataset({"score": ("session", scores), "subject": ("session", [s[0] for s in sessions])},
                     coords={"session": sessions})
-    ds.attrs.update(model=model, method="cca", family="SR")
+    ds.attrs.update(model=model, method=method, family=family)
     write_artifact(ds, path, provenance("test"))
     return str(path)
 
 
-def test_table3_deltas_are_paired_against_the_monkey_row(tmp_path):
-    sessions = {"C": ["C_1", "C_2", "C_3"], "M": ["M_1", "M_2", "M_3"]}
-    rng = np.random.default_rng(1)
-    pair_scores = {(a, b): rng.uniform(6, 8) for a in sessions["C"] for b in sessions["M"]}
+BOOTSTRAP = {"n_boot": 200, "confidence_level": 0.95, "seed": 0}
+STATISTICS = {"alpha": 0.05, "near_alpha_se": 2.0}
+SESSIONS = {"C": ["C_1", "C_2", "C_3"], "M": ["M_1", "M_2", "M_3"]}
+
+
+def _pairs_file(path, pair_scores):
+    """A ``cca_pairs.nc`` as compare_session_pairs writes it."""
     pairs = xr.Dataset({"a": ("pair", [a for a, _ in pair_scores]),
                         "b": ("pair", [b for _, b in pair_scores]),
-                        "subject_a": ("pair", ["C"] * 9), "subject_b": ("pair", ["M"] * 9),
+                        "subject_a": ("pair", [a[0] for a, _ in pair_scores]),
+                        "subject_b": ("pair", [b[0] for _, b in pair_scores]),
                         "score": ("pair", list(pair_scores.values()))})
     pairs.attrs["method"] = "cca"
-    write_artifact(pairs, tmp_path / "pairs.nc", provenance("test"))
-    monkey = {s: np.mean([v for (a, b), v in pair_scores.items() if s in (a, b)])
-              for s in sessions["C"] + sessions["M"]}
+    write_artifact(pairs, path, provenance("test"))
+    return str(path)
+
+
+def _table3_outputs(tmp_path):
+    return Namedlist(fromdict={"csv": str(tmp_path / "t3.csv"), "nc": str(tmp_path / "t3.nc")})
+
+
+def test_table3_deltas_are_paired_against_each_monkeys_own_baseline(tmp_path):
+    rng = np.random.default_rng(1)
+    everyone = SESSIONS["C"] + SESSIONS["M"]
+    pair_scores = {(a, b): rng.uniform(6, 8) for i, a in enumerate(everyone)
+                   for b in everyone[i + 1:]}
+    pairs = _pairs_file(tmp_path / "pairs.nc", pair_scores)
+    monkey = {s: np.mean([v for (a, b), v in pair_scores.items()
+                          if s in (a, b) and a[0] == b[0]]) for s in everyone}
     offsets = {"better": 0.5, "close": 0.2, "worse": -1.0}
-    models = [_scores(tmp_path / f"{m}.nc", m, sessions["C"] + sessions["M"],
-                      [monkey[s] + d for s in sessions["C"] + sessions["M"]])
+    models = [_scores(tmp_path / f"{m}.nc", m, everyone, [monkey[s] + d for s in everyone])
               for m, d in offsets.items()]
-    out = Namedlist(fromdict={"csv": str(tmp_path / "t3.csv"), "nc": str(tmp_path / "t3.nc")})
-    steps.make_table3(_named(monkey_pairs=str(tmp_path / "pairs.nc"), models=models), out,
-                      {"rows": list(offsets), "bootstrap": {"n_boot": 200, "confidence_level": 0.95,
-                                                            "seed": 0}})
+    out = _table3_outputs(tmp_path)
+    steps.make_table3(_named(monkey_pairs=pairs, models=models), out,
+                      {"rows": list(offsets), "bootstrap": BOOTSTRAP, "statistics": STATISTICS})
     table = xr.load_dataset(out.nc)
     for monkey_name in ("C", "M"):
         row = table.sel(monkey=monkey_name)
         for model, delta in offsets.items():
             assert float(row["delta"].sel(model=model)) == pytest.approx(delta)
         assert float(row["mean"].sel(model="monkey")) == pytest.approx(
-            np.mean([monkey[s] for s in sessions[monkey_name]]))
+            np.mean([monkey[s] for s in SESSIONS[monkey_name]]))
         # constant offsets: every bootstrap delta has the observed sign, so p = 0, which with
         # 200 resamples means p < 2 / 200; Holm over 3 rows then means p_holm < 3 x 2 / 200
         assert np.all(row["p"].sel(model=list(offsets)).values == 0.0)
@@ -162,12 +177,32 @@ def test_table3_deltas_are_paired_against_the_monkey_row(tmp_path):
         assert str(row["p_text"].sel(model="monkey").values) == "1"
         assert str(row["p_holm_text"].sel(model="monkey").values) == ""  # not in the family
         assert int(row["n_sessions"]) == 3
+        # p = 0 keeps the Monte-Carlo SE of p_min = 0.01 (0.007): far enough below alpha for the
+        # raw decisions, not for Holm's first threshold 0.05 / 3, so 200 resamples are too few
+        assert not row["near_alpha"].any()
+        assert row["near_alpha_holm"].sel(model=list(offsets)).all()
     csv = pd.read_csv(out.csv)
     assert set(csv.p_text[csv.model != "monkey"]) == {"< 0.01"} and (csv.p_min == 0.01).all()
+    assert {"p_mc_se", "near_alpha", "near_alpha_holm"} <= set(csv.columns)
+    # the two monkeys' baselines are their own, so they differ
+    assert csv[csv.model == "monkey"]["mean"].nunique() == 2
 
 
-def test_table4_p_below_the_resolution_is_printed_as_a_bound(tmp_path):
-    # scores per seed (one RTT session): sr_dense always below scratch, sr_sparse equal to it
+def test_table3_refuses_a_monkey_with_one_session_and_writes_nothing(tmp_path):
+    pairs = _pairs_file(tmp_path / "pairs.nc", {("C_1", "C_2"): 7.0, ("C_1", "M_1"): 5.0,
+                                                ("C_2", "M_1"): 5.5})
+    model = _scores(tmp_path / "sr.nc", "sr_dense", ["C_1", "C_2", "M_1"], [7.0, 7.1, 7.2])
+    out = _table3_outputs(tmp_path)
+    with pytest.raises(InputError, match=r"pairs\.nc: subject_a: monkey M has one session"):
+        steps.make_table3(_named(monkey_pairs=pairs, models=[model]), out,
+                          {"rows": ["sr_dense"], "bootstrap": BOOTSTRAP,
+                           "statistics": STATISTICS})
+    assert not (tmp_path / "t3.nc").exists() and not (tmp_path / "t3.csv").exists()
+
+
+def test_table4_measures_from_the_best_row_and_prints_p_below_the_resolution(tmp_path):
+    # scores per seed (one RTT session): sr_dense lowest (the best row), sr_sparse equal to
+    # scratch and always above it
     seeds = {"sr_dense": [0.10, 0.12, 0.11], "sr_sparse": [0.50, 0.55, 0.52],
              "scratch": [0.50, 0.55, 0.52]}
     paths, rows = [], {}
@@ -177,12 +212,39 @@ def test_table4_p_below_the_resolution_is_printed_as_a_bound(tmp_path):
                   for name, score in zip(rows[row], scores)]
     out = Namedlist(fromdict={"csv": str(tmp_path / "t4.csv"), "nc": str(tmp_path / "t4.nc")})
     steps.make_table4(_named(comparisons=paths), out, {
-        "rows": rows, "bootstrap": {"n_boot": 500, "confidence_level": 0.95, "seed": 0}})
+        "rows": rows, "bootstrap": {"n_boot": 500, "confidence_level": 0.95, "seed": 0},
+        "statistics": STATISTICS})
     table = xr.load_dataset(out.nc)
-    assert float(table["p"].sel(row="sr_dense")) == 0.0  # every resampled delta is negative
+    assert table.attrs["reference_row"] == "sr_dense"
+    assert float(table["delta"].sel(row="scratch")) == pytest.approx(0.52333 - 0.11, abs=1e-4)
+    # every resampled delta is positive: p < 2 / 500, p_holm < 2 x 2 / 500 (two other rows)
+    assert float(table["p"].sel(row="scratch")) == 0.0
     assert float(table["p_min"]) == 2 / 500
-    assert str(table["p_text"].sel(row="sr_dense").values) == "< 0.004"
-    assert str(table["p_text"].sel(row="sr_sparse").values) == "1"  # the same scores: delta 0
+    assert str(table["p_text"].sel(row="sr_sparse").values) == "< 0.004"
+    assert str(table["p_holm_text"].sel(row="scratch").values) == "< 0.008"
+    assert str(table["p_text"].sel(row="sr_dense").values) == "1"  # the reference itself
+    assert str(table["p_holm_text"].sel(row="sr_dense").values) == ""
+
+
+def test_the_dsa_co_step_writes_the_model_types_and_their_pairs(tmp_path):
+    everyone = SESSIONS["C"] + SESSIONS["M"]
+    models = {"sr_dense": 0.03, "sr_sparse": 0.05, "co_single": 0.08, "co_from_dr_multi": 0.09}
+    rng = np.random.default_rng(0)
+    paths = [_scores(tmp_path / f"{m}_dsa.nc", m, everyone,
+                     list(offset + rng.normal(0, 0.003, len(everyone))), method="dsa",
+                     family=m[:2].upper())
+             for m, offset in models.items()]
+    out = Namedlist(fromdict={k: str(tmp_path / f"{k}.{k.rsplit('_', 1)[-1]}")
+                              for k in ("csv", "nc", "pairs_csv", "pairs_nc")})
+    steps.make_dsa_co_table(paths, out, {"models": list(models), "bootstrap": BOOTSTRAP,
+                                         "statistics": STATISTICS})
+    types, pairs = pd.read_csv(out.csv), pd.read_csv(out.pairs_csv)
+    assert len(types) == 2 * len(models) and set(types.monkey) == {"C", "M"}
+    assert types.groupby("monkey").friedman_chi2.nunique().eq(1).all()
+    assert {"family", "ci_low", "ci_high", "friedman_p_chi2", "friedman_f_id"} <= set(types)
+    assert len(pairs) == 2 * 6 and (pairs.p_holm >= pairs.p - 1e-12).all()
+    assert {"model_a", "model_b", "delta", "p", "p_holm", "p_mc_se"} <= set(pairs)
+    assert xr.load_dataset(out.pairs_nc).attrs["rule"] == "make_dsa_co_table"
 
 
 def test_reverse_transfer_table_averages_each_monkeys_sessions(tmp_path):

@@ -148,6 +148,13 @@ def pretrain_comparison(models, method):
                   method=method)
 
 
+def pretrain_dsa_co_models():
+    """The seven model types of P1's DSA comparison on centre-out (§3.2): SR by density, CO
+    Single and Multi, and DR Single and Multi run on centre-out (the reverse-transfer models)."""
+    return ([f"sr_{d}" for d in P1["tasks"]["densities"]] + ["co_single", "co_multi"]
+            + reverse_transfer_models()["reverse"])
+
+
 def pretrain_figure(name):
     """The outputs of one P1 figure rule: the PNG (in the report, captioned) and its plot data."""
     return {"png": report(f"results/p1_pretrain/figures/{name}.png",

@@ -126,6 +126,7 @@ rule make_table3:
     params:
         rows=table3_models(P1),
         bootstrap=config["analysis"]["bootstrap"],
+        statistics=P1["statistics"],
         code=code_version("make_table3"),
     conda:
         ENV
@@ -147,7 +148,34 @@ rule make_table4:
     params:
         rows=rtt_models(P1),
         bootstrap=config["analysis"]["bootstrap"],
+        statistics=P1["statistics"],
         code=code_version("make_table4"),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
+rule make_dsa_co_table:
+    input:
+        pretrain_comparison(pretrain_dsa_co_models(), "dsa"),
+    output:
+        csv=report("results/p1_pretrain/tables/dsa_co.csv", caption="../report/pretrain_dsa_co.rst",
+                   category=P1_CATEGORY, subcategory="Tables", labels={"table": "dsa_co"}),
+        nc="results/p1_pretrain/tables/dsa_co.nc",
+        pairs_csv=report("results/p1_pretrain/tables/dsa_co_pairs.csv",
+                         caption="../report/pretrain_dsa_co_pairs.rst", category=P1_CATEGORY,
+                         subcategory="Tables", labels={"table": "dsa_co_pairs"}),
+        pairs_nc="results/p1_pretrain/tables/dsa_co_pairs.nc",
+    log:
+        "results/logs/make_dsa_co_table/dsa_co.log",
+    benchmark:
+        "results/benchmarks/make_dsa_co_table/dsa_co.tsv",
+    params:
+        models=pretrain_dsa_co_models(),
+        bootstrap=config["analysis"]["bootstrap"],
+        statistics=P1["statistics"],
+        code=code_version("make_dsa_co_table"),
     conda:
         ENV
     script:
@@ -313,6 +341,7 @@ rule plot_pretrain_fig7:
 P1_TARGETS = [
     *expand("results/p1_pretrain/figures/fig{n}.png", n=range(3, 8)),
     *expand("results/p1_pretrain/tables/{table}.csv",
-            table=["table3", "table4", "dr_dsa", "families", "reverse_transfer"]),
+            table=["table3", "table4", "dsa_co", "dsa_co_pairs", "dr_dsa", "families",
+                   "reverse_transfer"]),
     *expand("results/p1_pretrain/behaviour/{model}.nc", model=P1_MODELS),
 ]

@@ -427,6 +427,14 @@ properties:
       pretrained_batches: {type: integer, minimum: 0, default: 0, description: batches trained on top of a pretrained checkpoint}
       sizes: {type: array, items: {type: integer, minimum: 10}, minItems: 1, default: [50, 100, 200], description: model sizes of Fig 5}
       n_seeds: {type: integer, minimum: 2, default: 2, description: "fine-tuning seeds per RTT row (Table 4; paper 10)"}
+      statistics:
+        type: object
+        additionalProperties: false
+        description: hypothesis tests of the P1 tables (§2.3.5)
+        default: {alpha: 0.05, near_alpha_se: 2.0}
+        properties:
+          alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05, description: "family-wise error rate of the Holm corrections (P1 0.05), and the level the near_alpha flags refer to"}
+          near_alpha_se: {type: number, minimum: 0, default: 2.0, description: "a decision is flagged near_alpha when its bootstrap p lies within this many Monte-Carlo standard errors of alpha (another seed could flip it)"}
       evaluation:
         type: object
         additionalProperties: false

@@ -198,8 +198,8 @@ def fig4_data(behaviour: xr.Dataset, activity: xr.Dataset, jpca: xr.Dataset,
     comparisons : dict
         Model name -> CCA comparison with every recorded session (the Table 3 rows, in order).
     monkey_auc : dict
-        Monkey -> the monkey row of Table 3: each of its sessions' mean AUC against the other
-        monkey's, sessions in sorted order.
+        Monkey -> the monkey row of Table 3: each of its sessions' mean AUC against the same
+        monkey's other sessions, sessions in sorted order.
     table3 : xarray.Dataset
         Table 3's artifact (``make_table3``): its ``mean``, ``ci_low`` and ``ci_high``
         (monkey, model) are the bars and their CIs.
@@ -267,7 +267,7 @@ def plot_fig4(data: xr.Dataset):
     _draw_cc_curves(bottom[0, 0], data)
     rows = data.table_row.values
     level = float(data["auc_ci_low"].attrs["confidence_level"])
-    labels = ["monkey vs\nother monkey", *rows[1:]]
+    labels = ["monkey\n(cross-session)", *rows[1:]]
     ci = np.stack([data["auc_ci_low"].transpose("table_row", "subject").values,
                    data["auc_ci_high"].transpose("table_row", "subject").values])
     grouped_bars(bottom[0, 1], data["auc_mean"].transpose("table_row", "subject").values,

@@ -1,34 +1,45 @@
 """P1's tables from the model-vs-monkey comparisons (:func:`.similarity.model_vs_sessions`):
-Table 3 (CC-AUC on the CO recordings against the Monkey row), Table 4 (DSA on the RTT recording
-against scratch), the family, DR and reverse-transfer tables.
+Table 3 (CC-AUC on the CO recordings against the monkey's own cross-session baseline), Table 4
+(DSA on the RTT recording against the best row), the DSA comparison of the seven model types on
+the CO recordings, the family, DR and reverse-transfer tables.
 
 Each takes the comparisons by model name (each a Dataset over ``session`` with ``score`` and
 ``subject``) and returns the table as a Dataset; the statistics are those of
-:mod:`motorloop.stats`.
+:mod:`motorloop.stats`. The bootstrap tables carry, beside each raw and Holm p, its Monte-Carlo
+standard error ``p_mc_se`` and the flags ``near_alpha`` and ``near_alpha_holm`` of decisions
+that another bootstrap seed could flip (``statistics``: the config's ``pretrain.statistics``,
+``alpha`` and ``near_alpha_se``).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from itertools import combinations
 
 import numpy as np
 import pandas as pd
 import xarray as xr
 
 from motorloop.errors import InputError
-from motorloop.stats.bootstrap import p_text, paired_bootstrap, unpaired_bootstrap
-from motorloop.stats.rank_tests import friedman, holm, kruskal_wallis
+from motorloop.stats.bootstrap import (bootstrap_mean, near_alpha, p_mc_se, p_text,
+                                       paired_bootstrap, unpaired_bootstrap)
+from motorloop.stats.rank_tests import friedman, holm, holm_near_alpha, kruskal_wallis
 
 Comparisons = Mapping[str, xr.Dataset]
 # the two similarity measures of the family, DR and reverse-transfer tables, in their order
 METHODS = ("dsa", "cca")
+_P_ATTR = ("raw two-sided bootstrap p; p_holm over {family}; p = 0 means p < p_min "
+           "(p_holm < p_holm_min), as p_text and p_holm_text print it; p_mc_se its Monte-Carlo "
+           "standard error; near_alpha (near_alpha_holm): the raw (Holm) decision at alpha "
+           "changes within near_alpha_se standard errors")
 
 
 def across_subject_means(pairs: pd.DataFrame) -> dict[str, pd.Series]:
     """Per subject: each of its sessions' mean score against the other subjects' sessions.
 
     ``pairs`` has one row per session pair (columns ``a``, ``b``, ``subject_a``, ``subject_b``,
-    ``score``), as ``compare_session_pairs`` writes it; this is the Monkey row of P1 Table 3.
+    ``score``), as ``compare_session_pairs`` writes it; this is the cross-monkey alignment of
+    the recorded sessions (``tabulate_monkey_alignment``).
     """
     across = pairs[pairs.subject_a != pairs.subject_b]
     means = {}
@@ -39,69 +50,166 @@ def across_subject_means(pairs: pd.DataFrame) -> dict[str, pd.Series]:
     return means
 
 
-def table3_block(subject: str, sessions: Sequence[str], monkey_row: pd.Series,
-                 comparisons: Comparisons, rows: Sequence[str], bootstrap: dict) -> xr.Dataset:
+def within_subject_means(pairs: pd.DataFrame) -> dict[str, pd.Series]:
+    """Per subject: each of its sessions' mean score against its other sessions.
+
+    This is the Monkey row of P1 Table 3, the cross-session baseline within a monkey; the mean
+    over a subject's sessions equals the mean over its session pairs.
+
+    Parameters
+    ----------
+    pairs : pandas.DataFrame
+        One row per session pair (columns ``a``, ``b``, ``subject_a``, ``subject_b``,
+        ``score``), as ``compare_session_pairs`` writes it; pairs of two subjects are left out.
+
+    Returns
+    -------
+    dict
+        Subject -> the mean score of each of its sessions (index sorted), for every subject
+        with at least two sessions.
+    """
+    within = pairs[pairs.subject_a == pairs.subject_b]
+    sides = pd.concat([within[[side, "subject_a", "score"]].rename(columns={side: "session"})
+                       for side in ("a", "b")])
+    return {str(subject): group.groupby("session")["score"].mean()
+            for subject, group in sides.groupby("subject_a")}
+
+
+def _subjects(pairs: pd.DataFrame) -> list[str]:
+    return sorted(set(pairs.subject_a) | set(pairs.subject_b))
+
+
+def monkey_baseline(pairs: pd.DataFrame, pairs_file) -> dict[str, pd.Series]:
+    """:func:`within_subject_means` for every monkey of ``pairs``; one without a second session
+    (no within-monkey pair) is an error, not a row left out.
+
+    Raises
+    ------
+    InputError
+        Naming ``pairs_file`` and the first monkey with a single session.
+    """
+    means = within_subject_means(pairs)
+    single = [s for s in _subjects(pairs) if s not in means]
+    if single:
+        raise InputError(pairs_file, "subject_a",
+                         f"monkey {single[0]} has one session: Table 3's baseline (its "
+                         "cross-session CC-AUC) needs at least two sessions per monkey")
+    return means
+
+
+def _session_scores(comparisons: Comparisons, models: Sequence[str], sessions: Sequence[str],
+                    subject: str, model_files: Sequence) -> xr.DataArray:
+    """The scores of ``models`` on ``sessions`` as (model, session); a model without a score
+    for one of them is an error naming its file."""
+    for name, path in zip(models, model_files, strict=True):
+        if not set(sessions) <= set(comparisons[name]["session"].values):
+            raise InputError(path, "session", f"no comparison with every session of monkey "
+                             f"{subject}")
+    return xr.DataArray(
+        np.stack([comparisons[m]["score"].sel(session=list(sessions)).values for m in models]),
+        dims=("model", "session"), coords={"model": list(models), "session": list(sessions)})
+
+
+def add_p_columns(table: xr.Dataset, family: Sequence[str], dim: str,
+                  statistics: dict) -> xr.Dataset:
+    """Holm over the ``family`` entries of ``dim``, and the printed and Monte-Carlo columns.
+
+    Parameters
+    ----------
+    table : xarray.Dataset
+        A bootstrap table with ``p``, ``p_min`` and the attribute ``n_boot``
+        (:func:`motorloop.stats.bootstrap.paired_bootstrap`, ``unpaired_bootstrap``).
+    family : sequence of str
+        The comparisons Holm corrects together (the other entries, e.g. the reference row, get
+        a NaN ``p_holm``).
+    dim : str
+        The dimension of the comparisons.
+    statistics : dict
+        ``alpha`` (family-wise error rate) and ``near_alpha_se`` (standard errors).
+
+    Returns
+    -------
+    xarray.Dataset
+        ``table`` with ``p_holm``, ``reject_holm``, ``p_holm_min``, ``p_text``, ``p_holm_text``,
+        ``p_mc_se``, ``near_alpha`` and ``near_alpha_holm``.
+    """
+    alpha, width = statistics["alpha"], statistics["near_alpha_se"]
+    in_family = {dim: list(family)}
+    corrected = holm(table["p"].sel(in_family), dim=dim, alpha=alpha)
+    se = p_mc_se(table["p"], table.attrs["n_boot"])
+    near = holm_near_alpha(table["p"].sel(in_family), se.sel(in_family), dim=dim, alpha=alpha,
+                           width=width)
+    table["p_holm"] = corrected["p_holm"].reindex({dim: table[dim]})
+    table["reject_holm"] = corrected["reject"].reindex({dim: table[dim]}, fill_value=False)
+    # Holm multiplies the smallest raw p by the family size m, so a raw p < p_min leaves an
+    # adjusted p < m * p_min: that is the resolution of p_holm
+    table["p_holm_min"] = min(1.0, len(family) * float(table["p_min"]))
+    table["p_text"] = p_text(table["p"], float(table["p_min"]))
+    table["p_holm_text"] = p_text(table["p_holm"], float(table["p_holm_min"]))
+    table["p_mc_se"] = se
+    table["near_alpha"] = near_alpha(table["p"], se, alpha, width)
+    table["near_alpha_holm"] = near.reindex({dim: table[dim]}, fill_value=False)
+    table.attrs.update(alpha=alpha, near_alpha_se=width)
+    return table
+
+
+def _add_friedman(table: xr.Dataset, values: xr.DataArray) -> xr.Dataset:
+    test = friedman(values, treatment_dim="model", block_dim="session")
+    for name in ("chi2", "p_chi2", "f_id", "p_f_id"):
+        table[f"friedman_{name}"] = test[name]
+    return table
+
+
+def table3_block(subject: str, values: xr.DataArray, bootstrap: dict,
+                 statistics: dict) -> xr.Dataset:
     """Table 3 for one monkey: paired bootstrap against the Monkey row, Holm, Friedman.
 
     Parameters
     ----------
     subject : str
         The monkey.
-    sessions : sequence of str
-        Its sessions, the blocks of the paired tests.
-    monkey_row : pandas.Series
-        The Monkey row's score per session (:func:`across_subject_means`).
-    comparisons : mapping
-        Model name -> its comparison, with a score for each of ``sessions``.
-    rows : sequence of str
-        The model rows, after the Monkey row.
+    values : xarray.DataArray
+        CC-AUC over (``model``, ``session``): the Monkey row (``monkey``, each session's mean
+        against the monkey's other sessions, :func:`within_subject_means`) first, then the
+        model rows; its sessions are the blocks of the paired tests.
     bootstrap : dict
         Keyword arguments of :func:`motorloop.stats.bootstrap.paired_bootstrap`.
+    statistics : dict
+        ``alpha`` and ``near_alpha_se`` (:func:`add_p_columns`).
 
     Returns
     -------
     xarray.Dataset
-        Over ``monkey`` (one) and ``model`` (``monkey``, then ``rows``): the bootstrap summary
-        with ``delta`` to the Monkey row and raw ``p``; ``p_holm`` and ``reject_holm`` over the
-        model rows, ``p_holm_min``, ``p_text``, ``p_holm_text``; ``friedman_*`` over all rows;
-        ``n_sessions``.
+        Over ``monkey`` (one) and ``model``: the bootstrap summary with ``delta`` to the
+        Monkey row and raw ``p``; the columns of :func:`add_p_columns` with Holm over the model
+        rows; ``friedman_*`` over all rows; ``n_sessions``.
     """
-    values = xr.DataArray(
-        np.stack([monkey_row.loc[sessions].to_numpy()]
-                 + [comparisons[m]["score"].sel(session=sessions).values for m in rows]),
-        dims=("model", "session"), coords={"model": ["monkey", *rows], "session": sessions})
     table = paired_bootstrap(values, values.sel(model="monkey", drop=True), dim="session",
                              **bootstrap)
-    corrected = holm(table["p"].sel(model=list(rows)), dim="model")
-    table["p_holm"] = corrected["p_holm"].reindex(model=table.model)
-    table["reject_holm"] = corrected["reject"].reindex(model=table.model, fill_value=False)
-    # Holm multiplies the smallest raw p by the number of rows m, so a raw p < p_min leaves an
-    # adjusted p < m * p_min: that is the resolution of p_holm
-    table["p_holm_min"] = min(1.0, len(rows) * float(table["p_min"]))
-    table["p_text"] = p_text(table["p"], float(table["p_min"]))
-    table["p_holm_text"] = p_text(table["p_holm"], float(table["p_holm_min"]))
-    test = friedman(values, treatment_dim="model", block_dim="session")
-    for name in ("chi2", "p_chi2", "f_id", "p_f_id"):
-        table[f"friedman_{name}"] = test[name]
-    table["n_sessions"] = len(sessions)
+    table = add_p_columns(table, list(values.model.values[1:]), "model", statistics)
+    table = _add_friedman(table, values)
+    table["n_sessions"] = values.sizes["session"]
     return table.drop_vars("session", errors="ignore").expand_dims(monkey=[subject])
 
 
 def table3(pairs: pd.DataFrame, comparisons: Comparisons, rows: Sequence[str], bootstrap: dict,
-           pairs_file, model_files: Sequence) -> xr.Dataset:
+           statistics: dict, pairs_file, model_files: Sequence) -> xr.Dataset:
     """Table 3: CCA-AUC model vs monkey per session, bootstrap CIs, Delta to the Monkey row
-    (paired over sessions) with raw and Holm p, Friedman (Iman-Davenport) over all rows.
+    (the monkey's cross-session CC-AUC, paired over its sessions) with raw and Holm p,
+    Friedman (Iman-Davenport) over all rows.
 
     Parameters
     ----------
     pairs : pandas.DataFrame
-        The monkeys' session pairs (:func:`across_subject_means`).
+        The recorded sessions' pairs (:func:`within_subject_means`).
     comparisons : mapping
         Model name -> its comparison with the CO sessions.
     rows : sequence of str
         The model rows, after the Monkey row.
     bootstrap : dict
         Keyword arguments of :func:`motorloop.stats.bootstrap.paired_bootstrap`.
+    statistics : dict
+        ``alpha`` and ``near_alpha_se`` (:func:`add_p_columns`).
     pairs_file, model_files : path-like
         The files of ``pairs`` and of the rows' comparisons (in the order of ``rows``), named by
         errors.
@@ -109,27 +217,89 @@ def table3(pairs: pd.DataFrame, comparisons: Comparisons, rows: Sequence[str], b
     Raises
     ------
     InputError
-        If a row has no comparison with one of a monkey's sessions, or there are fewer than two
-        monkeys.
+        If a monkey has a single session (:func:`monkey_baseline`) or a row has no comparison
+        with one of a monkey's sessions.
     """
     blocks = []
-    for subject, monkey_row in across_subject_means(pairs).items():
-        sessions = sorted(monkey_row.index)
-        missing = [m for m in rows
-                   if not set(sessions) <= set(comparisons[m]["session"].values)]
-        if missing:
-            raise InputError(model_files[list(rows).index(missing[0])], "session",
-                             f"no comparison with every session of monkey {subject}")
-        blocks.append(table3_block(subject, sessions, monkey_row, comparisons, rows, bootstrap))
-    if not blocks:
-        raise InputError(pairs_file, "subject_a", "Table 3 needs sessions of at least two "
-                         "monkeys")
+    for subject, baseline in monkey_baseline(pairs, pairs_file).items():
+        models = _session_scores(comparisons, rows, list(baseline.index), subject, model_files)
+        monkey = xr.DataArray(baseline.to_numpy()[None], dims=("model", "session"),
+                              coords={"model": ["monkey"], "session": models.session})
+        blocks.append(table3_block(subject, xr.concat([monkey, models], dim="model"),
+                                   bootstrap, statistics))
     table = xr.concat(blocks, dim="monkey")
     table.attrs.update(score="CC-AUC (CC1..CC10)", reference_row="monkey",
-                       p="raw two-sided paired bootstrap p; p_holm over the model rows; "
-                       "p = 0 means p < p_min (p_holm < p_holm_min), as p_text and p_holm_text "
-                       "print it")
+                       baseline="each session's mean CC-AUC against the monkey's other sessions",
+                       p=_P_ATTR.format(family="the model rows of each monkey"))
     return table
+
+
+def dsa_co_tables(comparisons: Comparisons, models: Sequence[str], bootstrap: dict,
+                  statistics: dict, model_files: Sequence) -> tuple[xr.Dataset, xr.Dataset]:
+    """The DSA comparison of P1's model types on the CO recordings, per monkey.
+
+    Parameters
+    ----------
+    comparisons : mapping
+        Model name -> its DSA comparison with the CO sessions (attribute ``family``).
+    models : sequence of str
+        The model types, in the order of the table.
+    bootstrap : dict
+        Keyword arguments of :func:`motorloop.stats.bootstrap.unpaired_bootstrap`.
+    statistics : dict
+        ``alpha`` and ``near_alpha_se`` (:func:`add_p_columns`).
+    model_files : sequence of path-like
+        The comparisons' files, in the order of ``models``, named by errors.
+
+    Returns
+    -------
+    types : xarray.Dataset
+        Over ``monkey`` and ``model``: ``mean`` DSA over the monkey's sessions with its
+        bootstrap CI, ``family``; per monkey ``friedman_*`` (models as treatments, sessions
+        as blocks) and ``n_sessions``.
+    pairs : xarray.Dataset
+        Over ``monkey`` and ``pair`` (``model_a``, ``model_b``: every pair of model types):
+        ``delta = mean(a) - mean(b)`` with its CI and raw ``p`` (unpaired bootstrap, as the
+        paper's DSA comparisons), and :func:`add_p_columns` with Holm over all the pairs of
+        a monkey.
+
+    Raises
+    ------
+    InputError
+        If a model has no score for one of a monkey's sessions.
+    """
+    types, pairs = [], []
+    for subject in sorted({str(s) for m in models for s in comparisons[m]["subject"].values}):
+        sessions = sorted({str(s) for m in models for s, who in
+                           zip(comparisons[m]["session"].values, comparisons[m]["subject"].values)
+                           if who == subject})
+        values = _session_scores(comparisons, models, sessions, subject, model_files)
+        summary = _add_friedman(bootstrap_mean(values, dim="session", **bootstrap), values)
+        summary = summary.assign_coords(
+            family=("model", [comparisons[m].attrs["family"] for m in models]))
+        summary["n_sessions"] = len(sessions)
+        types.append(summary.expand_dims(monkey=[subject]))
+        pairs.append(_dsa_pairs(values, bootstrap, statistics).expand_dims(monkey=[subject]))
+    score = "DSA angular score vs each CO session (lower = more similar)"
+    types = xr.concat(types, dim="monkey").assign_attrs(score=score)
+    pairs = xr.concat(pairs, dim="monkey").assign_attrs(
+        score=score, delta="mean DSA of model_a - mean DSA of model_b",
+        p=_P_ATTR.format(family="every pair of model types of each monkey"))
+    return types, pairs
+
+
+def _dsa_pairs(values: xr.DataArray, bootstrap: dict, statistics: dict) -> xr.Dataset:
+    """Every pair of the model types of ``values`` (model, session): unpaired bootstrap of the
+    difference of mean DSA, Holm over all the pairs."""
+    a, b = map(list, zip(*combinations(values.model.values.tolist(), 2), strict=True))
+    names = [f"{x} vs {y}" for x, y in zip(a, b, strict=True)]
+
+    def side(models):
+        return values.sel(model=models).rename(model="pair").assign_coords(pair=names)
+
+    table = unpaired_bootstrap(side(a), side(b), dim="session", **bootstrap)
+    table = table.assign_coords(model_a=("pair", a), model_b=("pair", b))
+    return add_p_columns(table, names, "pair", statistics)
 
 
 def _seed_scores(comparisons: Comparisons, names: Sequence[str]) -> np.ndarray:
@@ -137,35 +307,48 @@ def _seed_scores(comparisons: Comparisons, names: Sequence[str]) -> np.ndarray:
     return np.array([float(comparisons[n]["score"].mean()) for n in names])
 
 
-def table4(comparisons: Comparisons, rows: Mapping[str, Sequence[str]],
-           bootstrap: dict) -> xr.Dataset:
-    """Table 4: RTT DSA per row (mean over seeds, bootstrap CI), Delta to scratch (unpaired),
-    Kruskal-Wallis across the rows.
+def table4(comparisons: Comparisons, rows: Mapping[str, Sequence[str]], bootstrap: dict,
+           statistics: dict) -> xr.Dataset:
+    """Table 4: RTT DSA per row (mean over seeds, bootstrap CI), Delta to the best row
+    (unpaired) with Holm over the other rows, Kruskal-Wallis across the rows.
+
+    The best row is the one of lowest mean DSA, the paper's reference ("Pairwise Delta vs.
+    Best"): it is chosen on the table's own statistic, so its deltas are all positive by
+    construction and their p-values test how far each row lies above the best one.
 
     Parameters
     ----------
     comparisons : mapping
         Model name -> its comparison with the RTT recording.
     rows : mapping
-        Row name (one of them ``scratch``, the reference) -> its models, one per seed; rows
-        with more seeds than the others are cut to the fewest.
+        Row name -> its models, one per seed; rows with more seeds than the others are cut to
+        the fewest.
     bootstrap : dict
         Keyword arguments of :func:`motorloop.stats.bootstrap.unpaired_bootstrap`.
+    statistics : dict
+        ``alpha`` and ``near_alpha_se`` (:func:`add_p_columns`).
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``row``: the bootstrap summary with ``delta`` to the best row, the columns of
+        :func:`add_p_columns`, ``kruskal_h``, ``kruskal_p`` and ``n_seeds``; the attribute
+        ``reference_row`` names the best row.
     """
     scores = {row: _seed_scores(comparisons, names) for row, names in rows.items()}
     n_seeds = min(len(v) for v in scores.values())
     values = xr.DataArray(np.stack([scores[r][:n_seeds] for r in rows]), dims=("row", "seed"),
                           coords={"row": list(rows)})
-    table = unpaired_bootstrap(values, values.sel(row="scratch", drop=True), dim="seed",
+    best = str(values.row.values[int(np.argmin(values.mean("seed").values))])
+    table = unpaired_bootstrap(values, values.sel(row=best, drop=True), dim="seed",
                                **bootstrap)
+    table = add_p_columns(table, [r for r in rows if r != best], "row", statistics)
     test = kruskal_wallis(scores)
-    table["p_text"] = p_text(table["p"], float(table["p_min"]))
     table["kruskal_h"], table["kruskal_p"] = test["h"], test["p"]
     table["n_seeds"] = n_seeds
     table.attrs.update(score="DSA angular score vs the RTT recording (lower = more similar)",
-                       reference_row="scratch",
-                       p="two-sided unpaired bootstrap p; p = 0 means p < p_min, as p_text "
-                       "prints it")
+                       reference_row=best, reference="the row of lowest mean DSA",
+                       p=_P_ATTR.format(family="the rows other than the best"))
     return table
 
 

@@ -21,7 +21,9 @@ Definitions (SPEC P1, "Analyses and statistics"):
   choice), so an observed delta of zero gives p = 1;
 - p takes the values 0, 2 / n_boot, 4 / n_boot, ...: its resolution is ``p_min = 2 / n_boot``,
   and p = 0 means p < p_min (no resample on the other side), not p = 0. The tables keep p as
-  computed, with ``p_min`` beside it, and print it with :func:`p_text` (``"< 0.0002"``).
+  computed, with ``p_min`` beside it, and print it with :func:`p_text` (``"< 0.0002"``);
+- p is itself a Monte-Carlo estimate: :func:`p_mc_se` gives its standard error and
+  :func:`near_alpha` flags a decision that another seed could flip.
 
 The helpers ``check_dataarray``, ``as_sample`` and ``make_rng`` validate inputs for the whole
 ``motorloop.stats`` package (with the scalar checks of :mod:`motorloop.validation`).
@@ -36,8 +38,8 @@ import xarray as xr
 
 from motorloop.validation import check_integer, check_real, check_real_array, check_seed
 
-__all__ = ["bootstrap_mean", "bootstrap_p_value", "p_resolution", "p_text", "paired_bootstrap",
-           "unpaired_bootstrap"]
+__all__ = ["bootstrap_mean", "bootstrap_p_value", "near_alpha", "p_mc_se", "p_resolution",
+           "p_text", "paired_bootstrap", "unpaired_bootstrap"]
 
 _P_DEFINITION = (
     "two-sided: 2 x fraction of bootstrap deltas with sign opposite to (or equal to zero when) "
@@ -218,6 +220,54 @@ def p_text(p: xr.DataArray, p_min: float) -> xr.DataArray:
     text = np.where(values < p_min, f"< {p_min:.2g}", np.char.mod("%.2g", values))
     text[np.isnan(values)] = ""
     return p.copy(data=text)
+
+
+def p_mc_se(p: xr.DataArray, n_boot: int) -> xr.DataArray:
+    """Monte-Carlo standard error of bootstrap p-values.
+
+    p = 2 q, with q the fraction of ``n_boot`` resamples on the other side, so its standard
+    error is ``2 sqrt(q (1 - q) / n_boot) = sqrt(p (2 - p) / n_boot)``. It is evaluated at
+    ``max(p, p_min)``: p = 0 only says p < p_min (:func:`p_resolution`), and keeps the standard
+    error of that resolution.
+
+    Parameters
+    ----------
+    p : xarray.DataArray
+        Bootstrap p-values in [0, 1] (:func:`bootstrap_p_value`).
+    n_boot : int
+        The resamples they come from.
+
+    Returns
+    -------
+    xarray.DataArray
+        The standard errors, shaped like ``p`` (NaN where ``p`` is NaN).
+    """
+    n_boot = check_integer(n_boot, "n_boot", 1)
+    at = np.maximum(np.asarray(p.values, dtype=float), p_resolution(n_boot))
+    return p.copy(data=np.sqrt(at * (2.0 - at) / n_boot))
+
+
+def near_alpha(p: xr.DataArray, se: xr.DataArray, alpha: float,
+               width: float = 2.0) -> xr.DataArray:
+    """Whether the decision ``p <= alpha`` could change within ``width`` standard errors of p.
+
+    Parameters
+    ----------
+    p, se : xarray.DataArray
+        P-values and their Monte-Carlo standard errors (:func:`p_mc_se`), of one shape.
+    alpha : float
+        The significance level.
+    width : float, default 2
+        Standard errors on either side of p.
+
+    Returns
+    -------
+    xarray.DataArray
+        Boolean, shaped like ``p``: ``p - width se <= alpha < p + width se`` (False for NaN).
+    """
+    alpha = check_level(alpha, "alpha")
+    margin = check_real(width, "width", 0) * se
+    return (p - margin <= alpha) & (p + margin > alpha)
 
 
 # --------------------------------------------------------------------------- xarray wrapping

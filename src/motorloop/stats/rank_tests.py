@@ -8,7 +8,8 @@ Thin, validated wrappers around scipy and statsmodels that return :class:`xarray
   ``F = (N - 1) chi2 / (N (k - 1) - chi2)`` on ``k - 1`` and ``(k - 1)(N - 1)`` degrees of
   freedom), vectorised over any extra dimension (e.g. one test per monkey).
 - :func:`holm`: Holm-Bonferroni step-down (statsmodels ``multipletests(method='holm')``), raw and
-  adjusted p side by side.
+  adjusted p side by side; :func:`holm_near_alpha` flags Holm decisions that the Monte-Carlo
+  error of bootstrap p-values could flip.
 - :func:`kruskal_wallis`: Kruskal-Wallis H across groups of any size (scipy).
 - :func:`anderson_darling` and :func:`anderson_darling_resampled`: k-sample Anderson-Darling with a
   permutation p-value, and the P3 variant that resamples the larger sample to the smaller's size.
@@ -28,13 +29,14 @@ from scipy import stats
 from statsmodels.stats.multitest import multipletests
 
 from motorloop.stats.bootstrap import as_sample, check_dataarray, check_level, make_rng
-from motorloop.validation import check_integer
+from motorloop.validation import check_integer, check_real
 
 __all__ = [
     "anderson_darling",
     "anderson_darling_resampled",
     "friedman",
     "holm",
+    "holm_near_alpha",
     "iman_davenport",
     "kruskal_wallis",
     "weibull_goodness_of_fit",
@@ -183,6 +185,36 @@ def holm(p_values, *, dim: Hashable = "comparison", alpha: float = 0.05) -> xr.D
     ds.attrs = {"method": "holm", "alpha": alpha, "family_dim": str(dim),
                 "n_comparisons": p_values.sizes[dim]}
     return ds
+
+
+def holm_near_alpha(p_values: xr.DataArray, se: xr.DataArray, *, dim: Hashable = "comparison",
+                    alpha: float = 0.05, width: float = 2.0) -> xr.DataArray:
+    """Holm decisions that could change if each raw p moved by up to ``width`` standard errors.
+
+    Holm's rejections can only shrink as any raw p grows, so every p within its band gives a
+    decision between those of the lower ends (``p - width se``) and of the upper ends
+    (``p + width se``): a comparison is near alpha when these two differ.
+
+    Parameters
+    ----------
+    p_values, se : xarray.DataArray
+        Raw bootstrap p-values and their Monte-Carlo standard errors
+        (:func:`motorloop.stats.bootstrap.p_mc_se`), of one shape.
+    dim : hashable, default "comparison"
+        The dimension that holds one family (as :func:`holm`).
+    alpha : float, default 0.05
+        Family-wise error rate.
+    width : float, default 2
+        Standard errors on either side of each p.
+
+    Returns
+    -------
+    xarray.DataArray
+        Boolean, shaped like ``p_values``.
+    """
+    margin = check_real(width, "width", 0) * se
+    low, high = ((p_values + sign * margin).clip(0.0, 1.0) for sign in (-1.0, 1.0))
+    return holm(low, dim=dim, alpha=alpha)["reject"] != holm(high, dim=dim, alpha=alpha)["reject"]
 
 
 # --------------------------------------------------------------------------- Kruskal-Wallis

@@ -28,6 +28,7 @@ __all__ = [
     "compare_model_monkey",
     "evaluate_behaviour",
     "make_dr_table",
+    "make_dsa_co_table",
     "make_family_table",
     "make_reverse_table",
     "make_table3",
@@ -192,23 +193,52 @@ def compare_model_monkey(inputs, outputs, params):
 
 
 def make_table3(inputs, outputs, params):
-    """Table 3: CCA-AUC model vs monkey per session, Delta to the Monkey row, Holm, Friedman."""
+    """Table 3: CCA-AUC model vs monkey per session, Delta to the monkey's cross-session
+    baseline, Holm, Friedman."""
     from motorloop.pretrain.tables import table3
 
     table = table3(_monkey_pairs(inputs.monkey_pairs), _comparisons(inputs.models),
-                   list(params["rows"]), params["bootstrap"], pairs_file=inputs.monkey_pairs,
-                   model_files=inputs.models)
+                   list(params["rows"]), params["bootstrap"], params["statistics"],
+                   pairs_file=inputs.monkey_pairs, model_files=inputs.models)
     write_table(table, outputs.csv, outputs.nc, attrs_for("make_table3", params, inputs))
+    _log_near_alpha("Table 3", table)
     log.info("Table 3:\n%s", table[["mean", "delta", "p_text", "p_holm_text"]].to_dataframe())
 
 
 def make_table4(inputs, outputs, params):
-    """Table 4: RTT DSA per row over seeds, Delta to scratch, Kruskal-Wallis."""
+    """Table 4: RTT DSA per row over seeds, Delta to the best row with Holm, Kruskal-Wallis."""
     from motorloop.pretrain.tables import table4
 
-    table = table4(_comparisons(inputs), params["rows"], params["bootstrap"])
+    table = table4(_comparisons(inputs), params["rows"], params["bootstrap"],
+                   params["statistics"])
     write_table(table, outputs.csv, outputs.nc, attrs_for("make_table4", params, inputs))
-    log.info("Table 4:\n%s", table[["mean", "ci_low", "ci_high", "p_text"]].to_dataframe())
+    _log_near_alpha("Table 4", table)
+    log.info("Table 4 (delta to %s):\n%s", table.attrs["reference_row"],
+             table[["mean", "ci_low", "ci_high", "delta", "p_holm_text"]].to_dataframe())
+
+
+def make_dsa_co_table(inputs, outputs, params):
+    """DSA of P1's model types on the CO recordings per monkey (Friedman), and every pair of
+    model types (Delta, raw and Holm p)."""
+    from motorloop.pretrain.tables import dsa_co_tables
+
+    types, pairs = dsa_co_tables(_comparisons(inputs), list(params["models"]),
+                                 params["bootstrap"], params["statistics"], model_files=inputs)
+    attrs = attrs_for("make_dsa_co_table", params, inputs)
+    write_table(types, outputs.csv, outputs.nc, attrs)
+    write_table(pairs, outputs.pairs_csv, outputs.pairs_nc, attrs)
+    _log_near_alpha("DSA pairs", pairs)
+    log.info("DSA on centre-out:\n%s", types[["mean", "friedman_chi2"]].to_dataframe())
+
+
+def _log_near_alpha(name: str, table: xr.Dataset) -> None:
+    """Warn of the decisions of a table that its bootstrap's Monte-Carlo error could flip."""
+    near = table["near_alpha"] | table["near_alpha_holm"]
+    if near.any():
+        log.warning("%s: %d decision(s) within %g Monte-Carlo SE of alpha = %g (near_alpha, "
+                    "near_alpha_holm): another bootstrap seed may decide them otherwise; raise "
+                    "n_boot", name, int(near.sum()), table.attrs["near_alpha_se"],
+                    table.attrs["alpha"])
 
 
 def make_family_table(inputs, outputs, params):
@@ -263,15 +293,16 @@ def plot_pretrain_fig3(inputs, outputs, params):
 
 
 def plot_pretrain_fig4(inputs, outputs, params):
-    """Fig. 4: CO zero-shot of SR Dense, its jPCA, CCA curves and AUCs of the Table 3 rows."""
+    """Fig. 4: CO zero-shot of SR Dense, its jPCA, CCA curves and AUCs of the Table 3 rows
+    (the Monkey row: each session against the monkey's other sessions)."""
     from motorloop.compare import compare
     from motorloop.pretrain.figures import fig4_data, plot_fig4
-    from motorloop.pretrain.tables import across_subject_means
+    from motorloop.pretrain.tables import monkey_baseline
 
     activity = _activity(inputs.activity)
     jpca, _ = compare("jpca", activity["rates"], **params["jpca"])
-    monkey = {s: v.to_numpy()
-              for s, v in across_subject_means(_monkey_pairs(inputs.monkey_pairs)).items()}
+    monkey = {s: v.to_numpy() for s, v in monkey_baseline(_monkey_pairs(inputs.monkey_pairs),
+                                                          inputs.monkey_pairs).items()}
     data = fig4_data(_behaviour(inputs.behaviour), activity, jpca,
                      _comparisons(inputs.comparisons), monkey,
                      read_artifact(inputs.table3, dims={v: ("monkey", "model") for v in
