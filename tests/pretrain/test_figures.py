@@ -11,6 +11,7 @@ from motorloop.pretrain.tables import table3_block
 
 SESSIONS = {"C": ["C_co_1", "C_co_2", "C_co_3"], "M": ["M_co_1", "M_co_2", "M_co_3", "M_co_4"]}
 BOOTSTRAP = {"n_boot": 500, "confidence_level": 0.9, "seed": 3}
+STATISTICS = {"alpha": 0.05, "near_alpha_se": 2.0}
 
 
 def _comparisons(rng):
@@ -51,8 +52,14 @@ def _table3_and_inputs(seed, reverse=False):
     monkey_row = {s: pd.Series(rng.uniform(3.0, 4.0, len(names)), index=names)
                   for s, names in SESSIONS.items()}
     order = (lambda items: list(items)[::-1]) if reverse else list
-    table3 = xr.concat([table3_block(subject, sessions, monkey_row[subject], comparisons,
-                                     order(comparisons), BOOTSTRAP)
+
+    def values(subject, sessions):
+        rows = [monkey_row[subject].to_numpy()] + [
+            comparisons[m]["score"].sel(session=sessions).values for m in order(comparisons)]
+        return xr.DataArray(np.stack(rows), dims=("model", "session"),
+                            coords={"model": ["monkey", *order(comparisons)],
+                                    "session": sessions})
+    table3 = xr.concat([table3_block(subject, values(subject, sessions), BOOTSTRAP, STATISTICS)
                         for subject, sessions in order(SESSIONS.items())], dim="monkey")
     monkey = {s: row.to_numpy() for s, row in monkey_row.items()}
     return comparisons, monkey, table3, *_activity_and_jpca(rng)

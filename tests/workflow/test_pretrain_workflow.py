@@ -64,12 +64,31 @@ def test_table3_has_every_row_for_both_monkeys_with_raw_and_holm_p(tiny_run, p1_
     assert models.p.between(0, 1).all() and (models.p_holm >= models.p - 1e-12).all()
     assert (table.ci_low <= table["mean"]).all() and (table["mean"] <= table.ci_high).all()
     assert table.groupby("monkey").friedman_chi2.nunique().eq(1).all()
+    # each monkey's own cross-session baseline, so the monkey rows differ
+    assert table[table.model == "monkey"]["mean"].nunique() == 2
+    assert models.p_mc_se.gt(0).all() and {"near_alpha", "near_alpha_holm"} <= set(table)
+
+
+def test_dsa_on_centre_out_has_every_model_type_and_every_pair(tiny_run):
+    types = pd.read_csv(tiny_run / P1 / "tables/dsa_co.csv")
+    models = ["sr_dense", "sr_moderate", "sr_sparse", "co_single", "co_multi",
+              "co_from_dr_single", "co_from_dr_multi"]
+    assert set(types.monkey) == {"C", "M"}
+    assert all(list(types[types.monkey == m].model) == models for m in ("C", "M"))
+    assert types.groupby("monkey").friedman_chi2.nunique().eq(1).all()
+    pairs = pd.read_csv(tiny_run / P1 / "tables/dsa_co_pairs.csv")
+    assert len(pairs) == 2 * 21 and pairs.p.between(0, 1).all()
+    assert (pairs.p_holm >= pairs.p - 1e-12).all()
 
 
 def test_table4_and_the_family_dr_and_reverse_transfer_tables(tiny_run):
     table4 = pd.read_csv(tiny_run / P1 / "tables/table4.csv")
     assert list(table4.row) == ["sr_dense", "sr_moderate", "sr_sparse", "scratch"]
     assert (table4.n_seeds == 2).all() and table4.kruskal_p.between(0, 1).all()
+    best = table4.loc[table4["mean"].idxmin()]
+    assert best.delta == 0 and pd.isna(best.p_holm)
+    others = table4[table4.row != best.row]
+    assert (others.delta > 0).all() and others.p_holm.between(0, 1).all()
     families = pd.read_csv(tiny_run / P1 / "tables/families.csv")
     assert set(families.family) == {"SR", "CO"} and set(families.method) == {"dsa", "cca"}
     dr = pd.read_csv(tiny_run / P1 / "tables/dr_dsa.csv")
