@@ -204,6 +204,7 @@ def test_changing_one_preprocessing_parameter_reruns_only_its_downstream(repo_co
     # and the two reverse transfers; DSA: Table 3 rows, CO tuned and the reverse transfers),
     # and what reads them
     p1 = {"compare_model_monkey": 10 + 8, "make_table3": 1, "make_family_table": 1,
+          "make_dsa_co_table": 1,
           "make_reverse_table": 1, "plot_pretrain_fig4": 1, "plot_pretrain_fig5": 1}
     # P2: the reaching µSim is trained on a CO session, so all of its stage reruns (4
     # controllers: trained, snapshots, cycling, random)
@@ -216,19 +217,20 @@ def test_changing_one_preprocessing_parameter_reruns_only_its_downstream(repo_co
 
 
 def _edit_every_function(module: Path) -> None:
-    """Add a code line at the top of every top-level function of ``module``."""
+    """Add a code line at the top of every top-level function of ``module`` (none if it has
+    no function)."""
     lines = module.read_text().splitlines(keepends=True)
-    tree = ast.parse("".join(lines))
     starts = []
-    for node in tree.body:
+    for node in ast.parse("".join(lines)).body:
         if isinstance(node, ast.FunctionDef):
             body = node.body[1:] if ast.get_docstring(node) is not None else node.body
-            if body:
-                starts.append(body[0].lineno - 1)
-    assert starts, module
-    for index in reversed(starts):
-        indent = lines[index][:len(lines[index]) - len(lines[index].lstrip())]
-        lines.insert(index, f"{indent}_edited = None\n")
+            if body:  # a decorated statement starts at its first decorator
+                first = body[0]
+                starts.append((min([first.lineno, *(d.lineno for d in
+                                                   getattr(first, "decorator_list", []))]) - 1,
+                               first.col_offset))
+    for index, indent in reversed(starts):
+        lines.insert(index, " " * indent + "_edited = None\n")
     module.write_text("".join(lines))
 
 

@@ -39,7 +39,7 @@ ENV = "../envs/motorloop.yaml"
 # Captions (workflow/report/*.rst) are paths relative to the rule files.
 P1_CATEGORY = "P1 pretraining (Bu et al. 2026)"
 P2_CATEGORY = "P2 µSim (Almani et al.)"
-P3_CATEGORY = "P3 distributional adaptation (Mitchell et al. 2021)"
+P3_CATEGORY = "P3 adaptation (Mitchell et al. 2021)"
 NEURAL_CATEGORY = "Recorded sessions"
 RUN_CATEGORY = "Run summary"
 

@@ -3,10 +3,10 @@
 
 # stage of each rule file, in the order of the data flow (the order of the summary's rows)
 STAGE_NAMES = {
-    "data": "built-in data and ingestion",
+    "data": "data and ingestion",
     "neural": "spike preprocessing",
-    "analysis": "population analyses of the sessions",
-    "figures": "figures of the sessions",
+    "analysis": "session analyses",
+    "figures": "session figures",
     "dtdm": "P3 behaviour and fMRI",
     "dtdm_robot": "P3 robot",
     "pretrain": "P1 pretraining",

@@ -94,7 +94,8 @@ def compare_session_pairs(inputs, outputs, params):
 
 def tabulate_monkey_alignment(inputs, outputs, params):
     """Per monkey: each session's mean score against the other monkey's sessions, with a
-    session-level bootstrap CI (the 'Monkey' row of P1 Table 3)."""
+    session-level bootstrap CI: how alike the two monkeys' recordings are. (P1 Table 3's Monkey
+    row is within-monkey: :func:`motorloop.pretrain.tables.within_subject_means`.)"""
     import xarray as xr
 
     from motorloop.pretrain.tables import across_subject_means
