@@ -7,6 +7,7 @@ from tests.conftest import ROOT
 from motorloop.pretrain.registry import (
     behaviour_test_sets,
     dr_models,
+    dsa_co_models,
     model_specs,
     reverse_transfer_models,
     rtt_models,
@@ -49,6 +50,10 @@ def test_table_rows_and_comparison_tasks(p1):
     specs = model_specs(p1)
     assert table3_models(p1) == ["sr_dense", "sr_moderate", "sr_sparse", "co_multi", "co_single"]
     assert {specs[m].comparison_task for m in table3_models(p1)} == {"co"}
+    # the paper's seven model types, every one scored against the CO recordings
+    assert dsa_co_models(p1) == ["sr_dense", "sr_moderate", "sr_sparse", "co_single", "co_multi",
+                                 "co_from_dr_single", "co_from_dr_multi"]
+    assert {specs[m].comparison_task for m in dsa_co_models(p1)} == {"co"}
     assert {specs[m].comparison_task for m in dr_models()} == {"dr"}
     assert all(specs[m].n_task_inputs == 6 for m in dr_models())
     rows = rtt_models(p1)

@@ -5,7 +5,8 @@ import yaml
 
 from motorloop.config import check_config, load_schema
 from motorloop.musim.reaching import snapshot_rounds
-from motorloop.pretrain.registry import (dr_models, evaluation_settings, model_specs,
+from motorloop.pretrain.registry import (dr_models, dsa_co_models, evaluation_settings,
+                                         model_specs,
                                          reverse_transfer_models, rtt_models, size_models,
                                          table3_models, task_settings)
 
@@ -146,13 +147,6 @@ def pretrain_comparison_sessions(wildcards):
 def pretrain_comparison(models, method):
     return expand("results/p1_pretrain/comparisons/{model}_{method}.nc", model=models,
                   method=method)
-
-
-def pretrain_dsa_co_models():
-    """The seven model types of P1's DSA comparison on centre-out (§3.2): SR by density, CO
-    Single and Multi, and DR Single and Multi run on centre-out (the reverse-transfer models)."""
-    return ([f"sr_{d}" for d in P1["tasks"]["densities"]] + ["co_single", "co_multi"]
-            + reverse_transfer_models()["reverse"])
 
 
 def pretrain_figure(name):

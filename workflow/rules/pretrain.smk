@@ -158,7 +158,7 @@ rule make_table4:
 
 rule make_dsa_co_table:
     input:
-        pretrain_comparison(pretrain_dsa_co_models(), "dsa"),
+        pretrain_comparison(dsa_co_models(P1), "dsa"),
     output:
         csv=report("results/p1_pretrain/tables/dsa_co.csv", caption="../report/pretrain_dsa_co.rst",
                    category=P1_CATEGORY, subcategory="Tables", labels={"table": "dsa_co"}),
@@ -172,7 +172,7 @@ rule make_dsa_co_table:
     benchmark:
         "results/benchmarks/make_dsa_co_table/dsa_co.tsv",
     params:
-        models=pretrain_dsa_co_models(),
+        models=dsa_co_models(P1),
         bootstrap=config["analysis"]["bootstrap"],
         statistics=P1["statistics"],
         code=code_version("make_dsa_co_table"),

@@ -151,6 +151,13 @@ def reverse_transfer_models() -> dict[str, list[str]]:
             "reference": ["co_tuned", "sr_dense"]}
 
 
+def dsa_co_models(p1: dict) -> list[str]:
+    """The seven model types of P1's DSA comparison on centre-out (§3.2): SR by density, CO
+    Single and Multi, and DR Single and Multi run on centre-out (the reverse-transfer models)."""
+    return ([f"sr_{d}" for d in p1["tasks"]["densities"]] + ["co_single", "co_multi"]
+            + reverse_transfer_models()["reverse"])
+
+
 def task_settings(spec: ModelSpec, tasks: dict) -> dict:
     """The part of ``pretrain.tasks`` that a model's training reads (a rule parameter, so that editing
     one task's settings retrains exactly the models of that task)."""
