@@ -11,8 +11,9 @@ pytestmark = pytest.mark.workflow
 
 
 @pytest.mark.parametrize("override, message", [
-    ("pretrain={trainng: 1}", "config pretrain: 'trainng' was unexpected (did you mean 'training'? valid "
-                        "keys of p1: seed, model, tasks, training, use_pretrained, "),
+    ("pretrain={trainng: 1}", "config pretrain: 'trainng' was unexpected (did you mean "
+                              "'training'? valid keys of pretrain: seed, model, tasks, training, "
+                              "use_pretrained, "),
     ("pretrain={training: {tasks: {grid: {n_batches: -3}}}}",
      "config pretrain.training.tasks.grid.n_batches: -3 is less than the minimum of 0"),
 ])
