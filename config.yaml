@@ -190,7 +190,7 @@ figures:
 
 pretrain:
   # P1 (Bu et al. 2026): E/I RNN controllers of MotorNet's arm26, pretrained on reaching and
-  # compared with the monkey recordings. Every model of the stage: motorloop.train.p1_variants.
+  # compared with the monkey recordings. Every model of the stage: motorloop.pretrain.registry.
   seed: 0
   model:
     n_units: 100

@@ -23,21 +23,21 @@ pytestmark = [] if os.environ.get(RESULTS_ENV) else [pytest.mark.workflow]
 
 # each figure's path under results/ -> the drawing function its rule calls on the plot data
 FIGURES = {
-    "neural/figures/pca_trajectories": "neural:plot_pca_trajectories",
-    **{f"p1_pretrain/figures/fig{n}": f"p1:plot_fig{n}" for n in range(3, 8)},
-    "p2_musim/figures/fig2": "p2:plot_fig2",
-    "p2_musim/figures/fig3": "p2_nusim:plot_fig3",
-    "p2_musim/figures/fig4": "p2_ablation:plot_fig4",
-    "p2_musim/figures/fig5": "p2_reaching:plot_fig5",
-    **{f"p3_dtdm/figures/fig{n}": f"p3:plot_fig{n}" for n in (1, 2, 4, 5, 6, 7)},
-    "p3_dtdm/figures/fig8": "robot:plot_dtdm_fig8",
+    "neural/figures/pca_trajectories": "figures.neural:plot_pca_trajectories",
+    **{f"p1_pretrain/figures/fig{n}": f"pretrain.figures:plot_fig{n}" for n in range(3, 8)},
+    "p2_musim/figures/fig2": "musim.figures.cycling:plot_fig2",
+    "p2_musim/figures/fig3": "musim.figures.nusim:plot_fig3",
+    "p2_musim/figures/fig4": "musim.figures.ablation:plot_fig4",
+    "p2_musim/figures/fig5": "musim.figures.reaching:plot_fig5",
+    **{f"p3_dtdm/figures/fig{n}": f"dtdm.figures:plot_fig{n}" for n in (1, 2, 4, 5, 6, 7)},
+    "p3_dtdm/figures/fig8": "dtdm.robot_figures:plot_dtdm_fig8",
 }
 
 
 def draw(results: Path, figure: str):
     """The figure ``figure`` drawn from its plot data in ``results``."""
     module, function = FIGURES[figure].split(":")
-    plot = getattr(importlib.import_module(f"motorloop.figures.{module}"), function)
+    plot = getattr(importlib.import_module(f"motorloop.{module}"), function)
     return plot(xr.load_dataset(results / f"{figure}.nc", engine="h5netcdf"))
 
 
