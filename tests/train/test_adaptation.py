@@ -6,7 +6,7 @@ import torch
 import xarray as xr
 
 from motorloop.envs.lift import OBS_DIM, LiftEnv
-from motorloop.dtdm.robot import robot_table
+from motorloop.dtdm.adaptation import robot_table
 from motorloop.dtdm.robot_figures import fig8_data, plot_dtdm_fig8
 from motorloop.train.adaptation import run_adaptation
 from motorloop.train.prior_policy import GaussianPolicy

@@ -1,5 +1,5 @@
 """P3 robot experiment (§2.6, §3.4): the lift environment of the config, the prior policies,
-their file, the adaptation run across the centre-of-mass switch and its table.
+their file, and the adaptation run across the centre-of-mass switch.
 
 The config blocks are ``dtdm.robot.env``, ``dtdm.robot.priors``, ``dtdm.robot.model``,
 ``dtdm.robot.mpc`` and ``dtdm.robot.adaptation``; the trainers are the generic ones of
@@ -11,7 +11,6 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 
-import pandas as pd
 import xarray as xr
 
 from motorloop.envs.lift import BlockSpec, LiftEnv
@@ -22,8 +21,8 @@ from motorloop.train.ddpg_her import DDPGHERSettings, train_prior_policies_ddpg_
 from motorloop.train.prior_policy import GaussianPolicy
 from motorloop.train.prior_policy import train_prior_policies as clone_prior_policies
 
-__all__ = ["PRIORS_FORMAT", "PRIOR_METHODS", "adapt_to_com_switch", "check_adaptation",
-           "lift_env", "load_priors", "robot_table", "save_priors", "train_priors"]
+__all__ = ["PRIORS_FORMAT", "PRIOR_METHODS", "adapt_to_com_switch", "lift_env", "load_priors",
+           "save_priors", "train_priors"]
 
 #: The ``format`` of the prior policies file (:func:`save_priors`)
 PRIORS_FORMAT = "motorloop-dtdm-priors-1"
@@ -147,43 +146,3 @@ def adapt_to_com_switch(priors: Sequence[GaussianPolicy], env: Mapping, model: M
         replay=a["replay"], reset_optimizer=a["reset_optimizer"],
         reference_trials=a["reference_trials"], adapt_window=a["adapt_window"],
         adapt_tolerance=a["adapt_tolerance"], seed=seed)
-
-
-def check_adaptation(ds: xr.Dataset) -> None:
-    """Raise ValueError unless ``ds`` is an output of `run_adaptation` (its variables and attrs)."""
-    missing = {"model_error", "abs_roll_deg", "trials_to_adapt"} - set(ds.data_vars)
-    if missing:
-        raise ValueError(f"adaptation dataset: missing variables {sorted(missing)}")
-    if "switch_trial" not in ds.attrs or "adapt_window" not in ds.attrs:
-        raise ValueError("adaptation dataset: attrs switch_trial and adapt_window are required")
-
-
-def robot_table(ds: xr.Dataset, priors: xr.Dataset | None = None) -> pd.DataFrame:
-    """One row per arm: error before/after, trials to adapt, mean |roll| and lift rate after.
-
-    Parameters
-    ----------
-    ds : xarray.Dataset
-        Output of `motorloop.train.adaptation.run_adaptation`.
-    priors : xarray.Dataset, optional
-        Report of `train_prior_policies`; adds each prior's lift success rate as a column.
-
-    Returns
-    -------
-    pandas.DataFrame
-    """
-    check_adaptation(ds)
-    table = pd.DataFrame({
-        "arm": [str(a) for a in ds["arm"].values],
-        "error_pre": float(ds["error_pre"]),
-        "error_post_last": ds["error_post_last"].values,
-        "trials_to_adapt": ds["trials_to_adapt"].values,
-        "mean_abs_roll_pre_deg": float(ds["mean_abs_roll_pre_deg"]),
-        "mean_abs_roll_post_deg": ds["mean_abs_roll_post_deg"].values,
-        "lift_rate_post": ds["lift_rate_post"].values,
-        "seed": int(ds.attrs["seed"]),
-    })
-    if priors is not None:
-        for name, rate in zip(priors["prior"].values, priors["success_rate"].values):
-            table[f"prior_success_{name}"] = float(rate)
-    return table

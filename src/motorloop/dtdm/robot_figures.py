@@ -6,7 +6,7 @@ import numpy as np
 import xarray as xr
 from matplotlib.patches import Patch
 
-from motorloop.dtdm.robot import check_adaptation
+from motorloop.dtdm.adaptation import check_adaptation
 from motorloop.figures.style import legend_outside, new_figure, styled
 
 __all__ = ["fig8_data", "plot_dtdm_fig8"]

@@ -55,7 +55,7 @@ def plot_dtdm_fig8(inputs, outputs, params):
 
 def tabulate_dtdm_robot(inputs, outputs, params):
     """Per controller: error before/after the switch, trials to adapt, mean |roll|."""
-    from motorloop.dtdm.robot import robot_table
+    from motorloop.dtdm.adaptation import robot_table
 
     table = robot_table(read_artifact(inputs.adaptation), read_artifact(inputs.priors))
     ds = xr.Dataset.from_dataframe(table.reset_index(drop=True).rename_axis("row"))
