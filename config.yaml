@@ -236,6 +236,8 @@ pretrain:
     lr: 1.0e-3                # Adam step size; paper 1e-4 (docs/measurements.md, p1)
     grad_clip: 1.0
     checkpoint_every: 25
+    # models of one architecture and budget train together, stacked (registry.training_groups)
+    max_group_size: 8
     position_window: after_movement
     muscle_loss: l2
     # Table 2: loss weights per task column

@@ -49,16 +49,6 @@ def test_vision_delay_returns_the_fingertip_two_steps_back():
     assert torch.allclose(fb[:, :12], env._current_feedback()[:, :12])
 
 
-def test_feedback_noise_has_the_requested_sd_and_needs_a_generator():
-    env = ArmEnv(feedback_noise=0.1)
-    with pytest.raises(ValueError, match="generator"):
-        env.reset(options={"joint_state": Q0})
-    q = Q0.repeat(500, 1)
-    fb, _ = env.reset(options={"joint_state": q, "generator": torch.Generator().manual_seed(0)})
-    clean, _ = env.reset(options={"joint_state": q, "noise": 0.0})
-    assert float((fb - clean).std()) == pytest.approx(0.1, rel=0.05)
-
-
 def test_delay_that_is_not_a_multiple_of_dt_is_a_value_error():
     with pytest.raises(ValueError, match="multiple of dt"):
         ArmEnv(vision_delay=0.015)

@@ -16,11 +16,13 @@ from motorloop.pretrain.controllers import (
     checkpoint_meta,
     load_model,
     load_parent,
+    group_options,
     new_controller,
-    train_controller,
+    training_member,
 )
 from motorloop.pretrain.evaluation import behaviour_on_test_sets, recorded_task_activity
 from motorloop.pretrain.registry import model_specs, task_settings
+from motorloop.train.supervised import save_checkpoint, train_group
 
 
 @pytest.fixture
@@ -42,14 +44,20 @@ def _equal(a: dict, b: dict, prefix="") -> bool:
 
 
 def _train(p1, name, n_batches, path, controller=None, seed=7):
-    """Train model ``name`` for ``n_batches`` of 4 trials into ``path``; its curves."""
+    """Train model ``name`` for ``n_batches`` of 4 trials (a group of one, resuming from
+    ``path``'s running group checkpoint) and write its model file ``path``; its curves."""
     spec = model_specs(p1)[name]
     training = copy.deepcopy(p1["training"])
     training["tasks"][spec.task] = {"n_batches": n_batches, "batch_size": 4}
     tasks = task_settings(spec, p1["tasks"])
     controller = controller or new_controller(spec, p1["model"], seed)
-    return train_controller(controller, spec, tasks, training, p1["model"]["dt_s"], n_batches,
-                            seed, path, checkpoint_meta(spec, p1["model"], tasks))
+    member = training_member(spec, controller, tasks, training, p1["model"]["dt_s"], seed,
+                             checkpoint_meta(spec, p1["model"], tasks))
+    options, loss_options = group_options(training, n_batches, spec.trainable)
+    trained = train_group([member], options, loss_options,
+                          checkpoint=path.with_suffix(".group.pt"))[name]
+    save_checkpoint(path, trained.checkpoint)
+    return trained.curves
 
 
 def test_a_controller_is_its_seeds_and_has_its_specs_shape(p1):

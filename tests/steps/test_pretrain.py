@@ -35,19 +35,32 @@ def _p1():
 
 
 def _train_params(p1, name, n_batches):
+    """The train_group rule's parameters for a group of one model."""
     spec = model_specs(p1)[name]
     training = copy.deepcopy(p1["training"])
     training["tasks"][spec.task] = {"n_batches": n_batches, "batch_size": 4}
     training["checkpoint_every"] = 1
-    return {"spec": vars(spec).copy(), "model": p1["model"], "training": training,
-            "tasks": task_settings(spec, p1["tasks"]), "pretrained_batches": 0, "device": "cpu",
-            "code": "test"}
+    return {"members": {name: {"spec": vars(spec).copy(),
+                               "tasks": task_settings(spec, p1["tasks"])}},
+            "model": p1["model"], "training": training, "n_batches": n_batches,
+            "pretrained_batches": 0, "device": "cpu", "code": "test"}
 
 
-def _train(tmp_path, params, tag, **inputs):
+def _train(tmp_path, params, tag, pretrained=None, parent=None):
+    """Train the group of ``params`` and unpack its model, as the two rules do; the model's
+    checkpoint."""
+    (name, member), = params["members"].items()
+    inputs = {}
+    if pretrained:
+        inputs[f"pretrained_{name}"] = pretrained
+    if parent:
+        inputs[f"parent_{name}"] = parent
+    group = Namedlist(fromdict={"group": str(tmp_path / "groups" / f"{tag}.pt")})
+    steps.train_group(Namedlist(fromdict=inputs), group, params)
     out = Namedlist(fromdict={"model": str(tmp_path / f"{tag}.pt"),
                               "curves": str(tmp_path / f"{tag}_curves.nc")})
-    steps.train_model(_named(**inputs), out, params)
+    steps.train_model(Namedlist(fromdict={"group": group.group}), out,
+                      {"spec": member["spec"], "code": "test"})
     return torch.load(out.model, weights_only=True)
 
 

@@ -27,7 +27,13 @@ from motorloop.steps import run_step
 from motorloop.steps._common import seed_for
 from motorloop.tasks.reaching import Timing, center_out_conditions, make_batch
 from motorloop.train.evaluate import behaviour
-from motorloop.train.supervised import TrainOptions, load_checkpoint, save_checkpoint, train
+from motorloop.train.supervised import (
+    TrainOptions,
+    load_checkpoint,
+    member_checkpoint,
+    save_checkpoint,
+    train,
+)
 
 cuda = pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
 
@@ -90,14 +96,16 @@ def test_a_cuda_index_the_machine_does_not_have_is_one_config_error(monkeypatch)
         resolve_device("cuda:2")
 
 
-@pytest.mark.parametrize("rule", ["train_model", "evaluate_behaviour", "simulate_activity"])
+@pytest.mark.parametrize("rule", ["train_group", "evaluate_behaviour", "simulate_activity"])
 def test_the_rules_exit_non_zero_and_write_nothing_when_cuda_is_missing(rule, tmp_path,
                                                                          monkeypatch, capsys):
     _no_cuda(monkeypatch)
     monkeypatch.delenv("OMP_NUM_THREADS", raising=False)  # run_step sets the rule's threads
-    params = _train_params(_p1(), "sr_dense", 1) | {"device": "cuda"}
+    params = _train_params(_p1(), "sr_dense", 1)
+    params |= {"device": "cuda", "spec": params["members"]["sr_dense"]["spec"]}
     out = tmp_path / "out"
-    outputs = Namedlist(fromdict={"model": str(out / "m.pt"), "curves": str(out / "m.nc")})
+    outputs = Namedlist(fromdict={"group": str(out / "g.pt"), "model": str(out / "m.pt"),
+                                  "curves": str(out / "m.nc")})
     smk = SimpleNamespace(rule=rule, input=_named(model=str(tmp_path / "absent.pt")),
                           output=outputs, params=params, threads=1,
                           log=[str(tmp_path / "rule.log")])
@@ -113,17 +121,16 @@ def test_the_rules_exit_non_zero_and_write_nothing_when_cuda_is_missing(rule, tm
     assert exit_.value.code == 1
     assert "config: device: cuda requested but this machine has no CUDA device" in (
         capsys.readouterr().err)
-    assert not out.exists()  # not even the resume folder of train_model
+    assert not out.exists()  # not even the resume folder of train_group
 
 
 def test_the_running_checkpoint_is_named_the_same_on_every_device():
     params = _train_params(_p1(), "sr_dense", 1)
-    spec = ModelSpec(**params["spec"])
-    names = {steps._resume_path("m/sr_dense.pt", spec, params | {"device": d})
+    names = {steps._resume_path("m/groups/g.pt", params | {"device": d})
              for d in ("cpu", "cuda", "cuda:1")}
     assert len(names) == 1
     other = params | {"pretrained_batches": 5}
-    assert steps._resume_path("m/sr_dense.pt", spec, other) not in names
+    assert steps._resume_path("m/groups/g.pt", other) not in names
 
 
 # ---------------------------------------------------------------------------------------------
@@ -132,8 +139,8 @@ def test_the_running_checkpoint_is_named_the_same_on_every_device():
 
 def test_explicit_cpu_trains_exactly_the_default_model():
     default, explicit = _controller(), _controller().to(resolve_device("cpu"))
-    options = TrainOptions(n_batches=2, seed=3)
-    a, b = train(default, _sample, options), train(explicit, _sample, options)
+    options = TrainOptions(n_batches=2)
+    a, b = train(default, _sample, options, seed=3), train(explicit, _sample, options, seed=3)
     assert a["loss"].values.tolist() == b["loss"].values.tolist()
     for (name, x), (_, y) in zip(default.model_state_dict().items(),
                                  explicit.model_state_dict().items()):
@@ -144,18 +151,18 @@ def test_the_step_with_device_cpu_equals_the_same_training_called_directly(tmp_p
     # the rule's path (device from params, resolve, .to) against train() on a fresh controller
     params = _train_params(_p1(), "sr_dense", 2)
     state = _train(tmp_path, params, "step")
-    spec = ModelSpec(**params["spec"])
+    member = params["members"]["sr_dense"]
+    spec = ModelSpec(**member["spec"])
     seed = seed_for(spec.seed, spec.name)
     controller = new_controller(spec, params["model"], seed)
     block = params["training"]["tasks"]["grid"]
     training = params["training"]
     from motorloop.train.supervised import LossOptions, LossWeights
 
-    curves = train(controller, training_sampler(spec, params["tasks"], block,
+    curves = train(controller, training_sampler(spec, member["tasks"], block,
                                                 params["model"]["dt_s"]),
-                   TrainOptions(n_batches=2, lr=training["lr"], grad_clip=training["grad_clip"],
-                                seed=seed),
-                   LossWeights(**training["weights"][spec.loss_key]),
+                   TrainOptions(n_batches=2, lr=training["lr"], grad_clip=training["grad_clip"]),
+                   seed, LossWeights(**training["weights"][spec.loss_key]),
                    LossOptions(position_window=training["position_window"],
                                muscle=training["muscle_loss"]))
     assert state["curves"]["loss"] == curves["loss"].values.tolist()
@@ -208,12 +215,12 @@ def _as_if_saved_on_cuda(monkeypatch):
 
 def test_a_checkpoint_written_on_a_gpu_loads_on_the_cpu(tmp_path, monkeypatch):
     trained = _controller()
-    train(trained, _sample, TrainOptions(n_batches=1, seed=2))
+    train(trained, _sample, TrainOptions(n_batches=1), seed=2)
     path = tmp_path / "gpu.pt"
     with monkeypatch.context() as patch:
         _as_if_saved_on_cuda(patch)
-        save_checkpoint(path, trained, torch.optim.Adam(trained.parameters()), 1, {},
-                        TrainOptions(n_batches=1, seed=2))
+        save_checkpoint(path, member_checkpoint(
+            trained, torch.optim.Adam(trained.parameters()).state_dict(), 1, 2, {}))
     _no_cuda(monkeypatch)
     with pytest.raises(RuntimeError, match="CUDA"):  # the file really names a CUDA device
         torch.load(path, weights_only=True)
@@ -229,11 +236,11 @@ def test_checkpoints_hold_cpu_tensors_only(tmp_path):
     # a nested optimiser state as Adam writes it; to_cpu keeps structure and values
     controller = _controller()
     optimizer = torch.optim.Adam(controller.parameters())
-    train(controller, _sample, TrainOptions(n_batches=1, seed=0))
+    train(controller, _sample, TrainOptions(n_batches=1))
     state = optimizer.state_dict()
     moved = to_cpu({"a": [torch.ones(2), (torch.zeros(1), 3)], "b": state})
     assert moved["a"][1][1] == 3 and isinstance(moved["a"][1], tuple)
-    save_checkpoint(tmp_path / "c.pt", controller, optimizer, 1, {}, TrainOptions(n_batches=1))
+    save_checkpoint(tmp_path / "c.pt", member_checkpoint(controller, state, 1, 0, {}))
     raw = torch.load(tmp_path / "c.pt", weights_only=True)
     leaves = [*raw["model"].values(),
               *(v for s in raw["optimizer"]["state"].values() for v in s.values())]
@@ -264,7 +271,7 @@ def test_training_on_cuda_matches_the_cpu(tmp_path):
 def test_a_cuda_trained_model_evaluates_alike_on_both_devices(tmp_path):
     params = _train_params(_p1(), "sr_dense", 2) | {"device": "cuda"}
     _train(tmp_path, params, "gpu")
-    spec = ModelSpec(**params["spec"])
+    spec = ModelSpec(**params["members"]["sr_dense"]["spec"])
     seed = seed_for(spec.seed, spec.name)
     on_gpu = load_model(tmp_path / "gpu.pt", spec, params["model"], seed, torch.device("cuda"))
     on_cpu = load_model(tmp_path / "gpu.pt", spec, params["model"], seed)

@@ -6,9 +6,9 @@ import yaml
 from motorloop.config import check_config, load_schema
 from motorloop.musim.reaching import snapshot_rounds
 from motorloop.pretrain.registry import (dr_models, dsa_co_models, evaluation_settings,
-                                         model_specs,
+                                         group_of, model_specs,
                                          reverse_transfer_models, rtt_models, size_models,
-                                         table3_models, task_settings)
+                                         table3_models, task_settings, training_groups)
 
 
 def _typed(value):
@@ -118,21 +118,51 @@ def neural_artifacts():
 # P1 (pretrain.smk): the models of the stage and the input functions of its rules.
 P1 = config["pretrain"]
 P1_MODELS = model_specs(P1)
+# the models trained together (stacked), by group name; and each model's group
+P1_GROUPS = training_groups(P1)
+P1_GROUP_OF = group_of(P1_GROUPS)
 
 
 def pretrain_spec(wildcards):
     return vars(P1_MODELS[wildcards.model]).copy()
 
 
-def pretrain_training_inputs(wildcards):
-    """The parent model a fine-tuned model starts from, or its committed checkpoint."""
-    spec = P1_MODELS[wildcards.model]
+def pretrain_group_file(wildcards):
+    return f"results/p1_pretrain/models/groups/{P1_GROUP_OF[wildcards.model]}.pt"
+
+
+def pretrain_group_inputs(wildcards):
+    """Per model of the group: its committed checkpoint, or the parent it starts from."""
     inputs = {}
-    if P1["use_pretrained"] and spec.name in P1["pretrained"]:
-        inputs["pretrained"] = P1["pretrained"][spec.name]
-    elif spec.parent:
-        inputs["parent"] = f"results/p1_pretrain/models/{spec.parent}.pt"
+    for name in P1_GROUPS[wildcards.group]:
+        spec = P1_MODELS[name]
+        if P1["use_pretrained"] and name in P1["pretrained"]:
+            inputs[f"pretrained_{name}"] = P1["pretrained"][name]
+        elif spec.parent:
+            inputs[f"parent_{name}"] = f"results/p1_pretrain/models/{spec.parent}.pt"
     return inputs
+
+
+def pretrain_group_members(wildcards):
+    """Each model's spec and the task settings its training reads (a rule parameter, so that
+    editing one task's settings retrains exactly the groups of that task)."""
+    return {name: {"spec": vars(P1_MODELS[name]).copy(),
+                   "tasks": task_settings(P1_MODELS[name], P1["tasks"])}
+            for name in P1_GROUPS[wildcards.group]}
+
+
+def pretrain_group_training(wildcards):
+    """``pretrain.training`` with the loss weights and batch blocks of the group's tasks only."""
+    specs = [P1_MODELS[name] for name in P1_GROUPS[wildcards.group]]
+    training = P1["training"]
+    return {**{k: v for k, v in training.items() if k not in ("weights", "tasks")},
+            "weights": {s.loss_key: training["weights"][s.loss_key] for s in specs},
+            "tasks": {s.task: training["tasks"][s.task] for s in specs}}
+
+
+def pretrain_group_batches(wildcards):
+    """The group's number of batches (its models share it: registry.training_groups)."""
+    return P1["training"]["tasks"][P1_MODELS[P1_GROUPS[wildcards.group][0]].task]["n_batches"]
 
 
 def pretrain_model_file(wildcards):

@@ -7,34 +7,50 @@ wildcard_constraints:
     model="|".join(P1_MODELS),
 
 
+rule train_group:
+    input:
+        unpack(pretrain_group_inputs),
+    output:
+        group="results/p1_pretrain/models/groups/{group}.pt",
+    log:
+        "results/logs/train_group/{group}.log",
+    # Cached between runs (--cache; README); Snakemake forbids a benchmark here, so the
+    # run summary times it from its log.
+    cache:
+        "omit-software"
+    wildcard_constraints:
+        group="|".join(P1_GROUPS),
+    params:
+        members=pretrain_group_members,
+        model=P1["model"],
+        training=pretrain_group_training,
+        n_batches=pretrain_group_batches,
+        pretrained_batches=P1["pretrained_batches"],
+        # the torch device of the rules that run a model (checked by the step, on the machine
+        # that runs it: a cluster's submit node needs no GPU)
+        device=config["device"],
+        code=code_version("train_group"),
+    resources:
+        mem_mb=lambda wc: 1000 + 500 * len(P1_GROUPS[wc.group]),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
 rule train_model:
     input:
-        unpack(pretrain_training_inputs),
+        group=pretrain_group_file,
     output:
         model="results/p1_pretrain/models/{model}.pt",
         curves="results/p1_pretrain/models/{model}_curves.nc",
     log:
         "results/logs/train_model/{model}.log",
-    # Cached between runs (--cache; README); Snakemake forbids a benchmark here, so the
-    # run summary times it from its log.
-    cache:
-        "omit-software"
+    benchmark:
+        "results/benchmarks/train_model/{model}.tsv",
     params:
         spec=pretrain_spec,
-        model=P1["model"],
-        training=lambda wc: {**P1["training"],
-                             "weights": {P1_MODELS[wc.model].loss_key:
-                                         P1["training"]["weights"][P1_MODELS[wc.model].loss_key]},
-                             "tasks": {P1_MODELS[wc.model].task:
-                                       P1["training"]["tasks"][P1_MODELS[wc.model].task]}},
-        tasks=lambda wc: task_settings(P1_MODELS[wc.model], P1["tasks"]),
-        pretrained_batches=P1["pretrained_batches"],
-        # the torch device of the rules that run a model (checked by the step, on the machine
-        # that runs it: a cluster's submit node needs no GPU)
-        device=config["device"],
         code=code_version("train_model"),
-    resources:
-        mem_mb=2000,
     conda:
         ENV
     script:

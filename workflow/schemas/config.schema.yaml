@@ -393,6 +393,7 @@ properties:
           lr: {type: number, exclusiveMinimum: 0, default: 1.0e-3, description: "Adam step size (paper 1e-4)"}
           grad_clip: {type: number, exclusiveMinimum: 0, default: 1.0, description: "gradient-norm clip (paper 1.0)"}
           checkpoint_every: {type: integer, minimum: 1, default: 25, description: batches between checkpoints (resume after interruption)}
+          max_group_size: {type: integer, minimum: 1, default: 8, description: "most models trained together in one job (stacked training: one rollout, a model axis on every weight); a group of K at 64 trials per batch needs about 1 GB + 0.5 GB per model"}
           position_window: {type: string, enum: [after_movement, after_go], default: after_movement, description: "window of the position loss: the hold after each reach (authors' code) or from GO on (paper text)"}
           muscle_loss: {type: string, enum: [l2, l1_newton], default: l2, description: "muscle loss: l2, f^2 + df^2 of the normalised forces (paper text), or l1_newton, the mean force in N (authors' code)"}
           weights:

@@ -1,17 +1,16 @@
 """The planar two-link arm of P1: MotorNet's ``RigidTendonArm26`` inside a MotorNet ``Environment``.
 
 All physics (skeleton, Hill muscles, Euler integration at ``dt``) is MotorNet's; this module only
-chooses the effector, builds the feedback vector of P1 §2.1.2 and adds its noise. The feedback is
+chooses the effector and builds the feedback vector of P1 §2.1.2. The feedback is
 
     [6 muscle lengths / l0_ce, 6 muscle velocities / vmax, fingertip x, fingertip y]
 
-(proprioception then vision, Table 1), delayed by a whole number of steps (0 in the paper) and
-perturbed by Gaussian noise (sd 0.10 in training, 0 at test).
+(proprioception then vision, Table 1), delayed by a whole number of steps (0 in the paper).
 
-Noise comes from a ``torch.Generator`` that the caller owns instead of MotorNet's numpy generator,
-so that a training run is one reproducible random stream whose state a checkpoint can save. The
-generator is a CPU one and the draws move to the arm's device (``env.to(device)``, or the
-controller's), so a CUDA run draws the same noise as a CPU run.
+The arm returns clean feedback. Its Gaussian noise (``feedback_noise``: sd 0.10 in the paper's
+training, 0 at test) is drawn by the controller for the whole rollout before it starts
+(:func:`motorloop.models.controller.draw_noise`), from the caller's CPU ``torch.Generator``, so
+that a run is one reproducible stream whatever the device and however many arms step together.
 """
 
 from __future__ import annotations
@@ -23,8 +22,6 @@ import torch
 from motornet.effector import RigidTendonArm26
 from motornet.environment import Environment
 from motornet.muscle import RigidTendonHillMuscle
-
-from motorloop.device import randn
 
 N_MUSCLES = 6
 N_FEEDBACK = 2 * N_MUSCLES + 2
@@ -62,15 +59,15 @@ def arm_geometry(effector: RigidTendonArm26 | None = None) -> ArmGeometry:
 
 
 class ArmEnv(Environment):
-    """Arm26 environment with P1's feedback, noise and delays.
+    """Arm26 environment with P1's feedback and delays.
 
     Parameters
     ----------
     dt : float
         Integration step (s); P1: 0.01.
     feedback_noise : float
-        Standard deviation of the Gaussian noise added to every feedback channel (P1: 0.10 in
-        training; :meth:`reset` takes the value per rollout so that tests run noise-free).
+        Standard deviation of the Gaussian noise on every feedback channel in training (P1:
+        0.10); the controller draws and adds it.
     proprioception_delay, vision_delay : float
         Feedback delays (s), whole multiples of ``dt``; P1: 0.
     max_ep_duration : float
@@ -89,7 +86,7 @@ class ArmEnv(Environment):
             if value < 0 or abs(steps - round(steps)) > 1e-6:
                 raise ValueError(f"{name} must be a non-negative multiple of dt={dt}, got {value}")
             delays[name] = round(steps)
-        # MotorNet's own noise stays 0: ours is drawn from a torch.Generator in feedback().
+        # MotorNet's own noise stays 0: the controller adds ours (module docstring)
         super().__init__(effector=make_effector(dt), max_ep_duration=max_ep_duration,
                          name="P1Arm26", differentiable=True)
         self.feedback_noise = float(feedback_noise)
@@ -99,8 +96,6 @@ class ArmEnv(Environment):
         scale = torch.cat([1.0 / self.muscle.l0_ce.reshape(-1), 1.0 / self.muscle.vmax.reshape(-1)])
         self.register_buffer("_proprio_scale", scale[None, :], persistent=False)
         self._history: list[torch.Tensor] = []
-        self._noise = 0.0
-        self._generator: torch.Generator | None = None
 
     def _apply(self, fn, recurse=True):
         # MotorNet's modules keep their device in a plain attribute that only their own .to()
@@ -130,12 +125,8 @@ class ArmEnv(Environment):
         if self._delayed:
             prop = self._history[-1 - self.delay_steps["proprioception_delay"]]
             vis = self._history[-1 - self.delay_steps["vision_delay"]]
-            fb = torch.cat([prop[:, : 2 * N_MUSCLES], vis[:, 2 * N_MUSCLES:]], dim=-1)
-        else:
-            fb = self._history[-1]
-        if self._noise > 0:
-            fb = fb + self._noise * randn(fb.shape, self._generator, fb.device, fb.dtype)
-        return fb
+            return torch.cat([prop[:, : 2 * N_MUSCLES], vis[:, 2 * N_MUSCLES:]], dim=-1)
+        return self._history[-1]
 
     def _push_history(self) -> None:
         self._history.append(self._current_feedback())
@@ -150,9 +141,7 @@ class ArmEnv(Environment):
         ----------
         options : dict
             ``joint_state``: tensor (batch, 2) of shoulder and elbow angles (rad), or (batch, 4)
-            with velocities; ``noise``: feedback noise sd for this rollout (default: the
-            environment's ``feedback_noise``); ``generator``: the ``torch.Generator`` the noise
-            is drawn from (required when the noise is > 0).
+            with velocities.
 
         Returns
         -------
@@ -167,10 +156,6 @@ class ArmEnv(Environment):
         if joint_state.ndim != 2 or joint_state.shape[1] not in (2, 4):
             raise ValueError(f"joint_state must be (batch, 2) or (batch, 4), got "
                              f"{tuple(joint_state.shape)}")
-        self._noise = float(options.get("noise", self.feedback_noise))
-        self._generator = options.get("generator")
-        if self._noise > 0 and self._generator is None:
-            raise ValueError("feedback noise > 0 needs options['generator'] (a torch.Generator)")
         self.effector.reset(options={"batch_size": joint_state.shape[0],
                                      "joint_state": joint_state})
         self.elapsed = 0.0

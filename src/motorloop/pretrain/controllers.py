@@ -1,6 +1,7 @@
 """P1's controllers: one built from its :class:`~motorloop.pretrain.registry.ModelSpec` and the
-``pretrain.model`` block, started from its parent or from a committed checkpoint, trained on its task
-(P1 §2.2, Table 2), and loaded back from its model file.
+``pretrain.model`` block, started from its parent or from a committed checkpoint, made a member of
+its training group (P1 §2.2, Table 2; :func:`motorloop.train.supervised.train_group`), and loaded
+back from its model file.
 
 A model file is a checkpoint of :func:`motorloop.train.supervised.save_checkpoint` whose ``meta``
 is :func:`checkpoint_meta`: the settings a committed checkpoint must share with the run that
@@ -10,10 +11,6 @@ continues it.
 from __future__ import annotations
 
 import logging
-from pathlib import Path
-
-import torch
-import xarray as xr
 
 from motorloop.errors import InputError
 from motorloop.models.controller import Controller, build_controller
@@ -22,10 +19,9 @@ from motorloop.pretrain.registry import ModelSpec
 from motorloop.train.supervised import (
     LossOptions,
     LossWeights,
+    Member,
     TrainOptions,
     load_checkpoint,
-    save_checkpoint,
-    train,
 )
 
 log = logging.getLogger("motorloop")
@@ -127,53 +123,43 @@ def check_pretrained(path, controller: Controller, meta: dict) -> dict:
     return state
 
 
-def train_controller(controller: Controller, spec: ModelSpec, tasks: dict, training: dict,
-                     dt: float, n_batches: int, seed: int, checkpoint: Path,
-                     meta: dict) -> xr.Dataset:
-    """Train ``controller`` on its task up to ``n_batches``, resuming from ``checkpoint``.
+def training_member(spec: ModelSpec, controller: Controller, tasks: dict, training: dict,
+                    dt: float, seed: int, meta: dict, start: dict | None = None) -> Member:
+    """One model of a training group: its controller, batch stream and loss (Table 2).
 
     Parameters
     ----------
+    spec : ModelSpec
+        Its task and loss column (Table 2).
     controller : Controller
         On the device to train on.
-    spec : ModelSpec
-        Its task, loss column (Table 2) and trainable parameters.
     tasks : dict
         The model's :func:`motorloop.pretrain.registry.task_settings`.
     training : dict
-        ``pretrain.training``: ``lr``, ``grad_clip``, ``checkpoint_every``, ``position_window``,
-        ``muscle_loss``, the loss ``weights`` by Table 2 column and the task's batch block in
-        ``tasks``.
+        ``pretrain.training``: the loss ``weights`` by Table 2 column and the task's batch block
+        in ``tasks``.
     dt : float
         Model time step (s).
-    n_batches : int
-        Total batches, those already in ``checkpoint`` included.
     seed : int
         Seed of the batch stream.
-    checkpoint : Path
-        The running checkpoint: resumed from if present, and holding the trained model
-        afterwards (the fresh one when there is nothing to train).
     meta : dict
         The :func:`checkpoint_meta` stored with it.
-
-    Returns
-    -------
-    xarray.Dataset
-        The training curves of :func:`motorloop.train.supervised.train`.
+    start : dict, optional
+        A committed checkpoint (:func:`check_pretrained`) to continue.
     """
-    options = TrainOptions(n_batches=n_batches, lr=training["lr"],
-                           grad_clip=training["grad_clip"], trainable=spec.trainable,
-                           seed=seed, checkpoint_every=training["checkpoint_every"])
     sampler = training_sampler(spec, tasks, training["tasks"][spec.task], dt)
-    curves = train(controller, sampler, options,
-                   LossWeights(**training["weights"][spec.loss_key]),
-                   LossOptions(position_window=training["position_window"],
-                               muscle=training["muscle_loss"]),
-                   checkpoint=checkpoint, meta=meta)
-    if not checkpoint.is_file():  # nothing to train (0 batches): the fresh model is the result
-        optimizer = torch.optim.Adam(controller.parameters(), lr=training["lr"])
-        save_checkpoint(checkpoint, controller, optimizer, 0, {}, options, meta)
-    return curves
+    return Member(spec.name, controller, sampler, seed,
+                  LossWeights(**training["weights"][spec.loss_key]), meta, start)
+
+
+def group_options(training: dict, n_batches: int, trainable: str) -> tuple[TrainOptions,
+                                                                            LossOptions]:
+    """The optimiser and loss options of a training group from ``pretrain.training``
+    (``lr``, ``grad_clip``, ``checkpoint_every``, ``position_window``, ``muscle_loss``)."""
+    return (TrainOptions(n_batches=n_batches, lr=training["lr"], grad_clip=training["grad_clip"],
+                         trainable=trainable, checkpoint_every=training["checkpoint_every"]),
+            LossOptions(position_window=training["position_window"],
+                        muscle=training["muscle_loss"]))
 
 
 def load_model(path, spec: ModelSpec, model: dict, seed: int, device="cpu") -> Controller:

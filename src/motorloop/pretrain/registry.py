@@ -191,3 +191,54 @@ def evaluation_settings(spec: ModelSpec, tasks: dict) -> dict:
     if "grid" in sets:
         settings["densities"] = {"dense": tasks["densities"]["dense"]}
     return settings
+
+
+def _depth(specs: dict[str, ModelSpec], name: str) -> int:
+    parent = specs[name].parent
+    return 0 if parent is None else 1 + _depth(specs, parent)
+
+
+def training_groups(p1: dict) -> dict[str, list[str]]:
+    """The models trained together (stacked, one job per group), by group name.
+
+    A group's models share what stacked training needs: the RNN size and task-net inputs, the
+    trainable parameters, the number of batches and of trials per batch, whether they start
+    from a committed checkpoint, and their depth below a pretrained parent (a parent trains in
+    an earlier group than its children). Groups hold at most
+    ``pretrain.training.max_group_size`` models; their names say what they train, e.g.
+    ``scratch_n100_4in_2000x64`` or ``tuned_n100_6in_1000x64``.
+
+    Parameters
+    ----------
+    p1 : dict
+        The validated ``config["pretrain"]`` (:func:`model_specs`; ``training.tasks``,
+        ``training.max_group_size``, ``use_pretrained``, ``pretrained``).
+    """
+    specs = model_specs(p1)
+    committed = set(p1["pretrained"]) if p1["use_pretrained"] else set()
+    keyed: dict[tuple, list[str]] = {}
+    for name, spec in specs.items():
+        block = p1["training"]["tasks"][spec.task]
+        # "every condition once per batch" (batch_size null): trial counts differ per layout
+        layout = None if block["batch_size"] is not None else (spec.task, spec.density)
+        key = (_depth(specs, name), spec.n_units, spec.n_task_inputs, spec.trainable,
+               int(block["n_batches"]), block["batch_size"], layout, name in committed)
+        keyed.setdefault(key, []).append(name)
+    size = int(p1["training"]["max_group_size"])
+    groups: dict[str, list[str]] = {}
+    # parents first (a stable sort keeps the registry's order within a depth)
+    for key, names in sorted(keyed.items(), key=lambda item: item[0][0]):
+        depth, n_units, n_in, trainable, n_batches, batch_size, layout, from_file = key
+        trials = batch_size if layout is None else "all-" + "-".join(filter(None, layout))
+        base = (f"{'scratch' if trainable == 'all' else 'tuned'}_n{n_units}_{n_in}in_"
+                f"{n_batches}x{trials}" + ("_committed" if from_file else "")
+                + (f"_d{depth}" if depth > 1 else ""))
+        chunks = [names[i:i + size] for i in range(0, len(names), size)]
+        for i, chunk in enumerate(chunks):
+            groups[base + (f"_{i + 1}" if len(chunks) > 1 else "")] = chunk
+    return groups
+
+
+def group_of(groups: dict[str, list[str]]) -> dict[str, str]:
+    """The group name of every model of :func:`training_groups`."""
+    return {model: group for group, models in groups.items() for model in models}

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import logging
 import os
-import shutil
 from pathlib import Path
 
 import pandas as pd
@@ -39,6 +38,7 @@ __all__ = [
     "plot_pretrain_fig6",
     "plot_pretrain_fig7",
     "simulate_activity",
+    "train_group",
     "train_model",
 ]
 
@@ -99,8 +99,8 @@ def _behaviour(path):
 # models
 
 
-def _resume_path(model_file, spec: ModelSpec, params) -> Path:
-    """The running checkpoint of :func:`train_model`, named by a hash of the rule's parameters.
+def _resume_path(group_file, params) -> Path:
+    """The running checkpoint of :func:`train_group`, named by a hash of the rule's parameters.
 
     The device is left out of the hash: checkpoints hold CPU tensors and every batch is drawn
     on the CPU, so a job killed on a GPU resumes on any device.
@@ -108,44 +108,65 @@ def _resume_path(model_file, spec: ModelSpec, params) -> Path:
     from motorloop.io.artifacts import sha256_of_params
 
     settings = {k: v for k, v in params.items() if k != "device"}
-    return Path(model_file).parent / "resume" / (
-        f"{spec.name}-{sha256_of_params(settings)[:12]}.pt")
+    return Path(group_file).parent / "resume" / (
+        f"{Path(group_file).stem}-{sha256_of_params(settings)[:12]}.pt")
+
+
+def train_group(inputs, outputs, params):
+    """Train one group of P1 models together (stacked; pretraining, from scratch or
+    fine-tuning) with resumable checkpoints.
+
+    ``params["members"]`` holds each model's spec and task settings; a model starts from its
+    committed checkpoint (input ``pretrained_<model>``, trained ``pretrained_batches``
+    further), from its parent (``parent_<model>``) or afresh. The running checkpoint lives
+    beside the output under a name that hashes the rule's parameters: a killed job resumes from
+    it when rerun with the same settings (Snakemake removes the incomplete output, not this
+    file), and a changed setting starts afresh.
+    """
+    from motorloop.device import resolve_device
+    from motorloop.pretrain.controllers import (check_pretrained, checkpoint_meta,
+                                                group_options, load_parent, new_controller,
+                                                training_member)
+    from motorloop.train.supervised import train_group as train_stacked
+
+    device = resolve_device(params["device"])
+    model, training = params["model"], params["training"]
+    resume = _resume_path(outputs.group, params)
+    resume.parent.mkdir(parents=True, exist_ok=True)
+    members, specs = [], []
+    for name, member in params["members"].items():
+        spec = ModelSpec(**member["spec"])
+        controller = new_controller(spec, model, _model_seed(spec)).to(device)
+        meta = checkpoint_meta(spec, model, member["tasks"])
+        start = None
+        if inputs.get(f"pretrained_{name}"):
+            start = check_pretrained(inputs[f"pretrained_{name}"], controller, meta)
+        elif spec.parent and not resume.is_file():
+            load_parent(controller, inputs[f"parent_{name}"], spec)
+        members.append(training_member(spec, controller, member["tasks"], training,
+                                       model["dt_s"], _model_seed(spec), meta, start))
+        specs.append(spec)
+    n_batches = params["n_batches"]
+    if members[0].start is not None:
+        n_batches = int(members[0].start["batch"]) + params["pretrained_batches"]
+        log.info("committed checkpoints, %d more batches", params["pretrained_batches"])
+    options, loss_options = group_options(training, n_batches, specs[0].trainable)
+    log.info("training %d model(s) together on %s: %s", len(members), device,
+             ", ".join(m.name for m in members))
+    train_stacked(members, options, loss_options, checkpoint=resume)
+    os.replace(resume, outputs.group)
 
 
 def train_model(inputs, outputs, params):
-    """Train one P1 model (pretraining, from scratch or fine-tuning) with resumable checkpoints.
+    """One model of its training group's file: its checkpoint and its training curves."""
+    from motorloop.train.supervised import load_group, save_checkpoint
 
-    The running checkpoint lives beside the output under a name that hashes the rule's
-    parameters: a killed job resumes from it when rerun with the same settings (Snakemake
-    removes the incomplete output, not this file), and a changed setting starts afresh. A
-    committed checkpoint (``pretrained``) is copied there and trained ``pretrained_batches``
-    further; a fine-tuned model starts from its ``parent``.
-    """
-    from motorloop.device import resolve_device
-    from motorloop.pretrain.controllers import (check_pretrained, checkpoint_meta, load_parent,
-                                                new_controller, train_controller)
-
-    device = resolve_device(params["device"])
-    spec, model, training = _spec(params), params["model"], params["training"]
-    controller = new_controller(spec, model, _model_seed(spec)).to(device)
-    meta = checkpoint_meta(spec, model, params["tasks"])
-    resume = _resume_path(outputs.model, spec, params)
-    resume.parent.mkdir(parents=True, exist_ok=True)
-    log.info("%s: training on %s", spec.name, device)
-    n_batches = training["tasks"][spec.task]["n_batches"]
-    if inputs.get("pretrained"):
-        committed = check_pretrained(inputs.pretrained, controller, meta)
-        if not resume.is_file():
-            shutil.copyfile(inputs.pretrained, resume)
-        n_batches = committed["batch"] + params["pretrained_batches"]
-        log.info("%s: committed checkpoint %s, %d more batches", spec.name, inputs.pretrained,
-                 params["pretrained_batches"])
-    elif inputs.get("parent") and not resume.is_file():
-        load_parent(controller, inputs.parent, spec)
-    curves = train_controller(controller, spec, params["tasks"], training, model["dt_s"],
-                              n_batches, _model_seed(spec), resume, meta)
-    os.replace(resume, outputs.model)
-    curves.attrs.update(model=spec.name, task=spec.task, parent=spec.parent or "")
+    spec = _spec(params)
+    trained = load_group(inputs.group)[spec.name]
+    save_checkpoint(outputs.model, trained.checkpoint)
+    curves = trained.curves
+    curves.attrs.update(model=spec.name, task=spec.task, parent=spec.parent or "",
+                        group=Path(inputs.group).stem)
     write_artifact(curves, outputs.curves, attrs_for("train_model", params, inputs))
     if curves.sizes["batch"]:
         log.info("%s: final loss %.4g after %d batches", spec.name,
