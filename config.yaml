@@ -246,15 +246,18 @@ pretrain:
       co: {position: 1.0e+2, hold: 5.0e+2, trajectory: 1.0e+3, velocity: 5.0e+2, jerk: 1.0e+3, muscle: 1.0e-2}
       rtt: {position: 1.0e+2, hold: 0.0, trajectory: 0.0, velocity: 1.0e+2, jerk: 1.0e+4, muscle: 1.0e-2}
       dr: {position: 1.0e+2, hold: 3.0e+2, trajectory: 1.0e+3, velocity: 5.0e+2, jerk: 1.0e+1, muscle: 1.0e-2}
-    # batches and batch size per task (paper: 20 000 SR/CO, 5 000 RTT, 10 000 DR; all grid
-    # trials, 80 / 960 CO single / multi, 128 RTT, 30 DR)
+    # Batches and trials per batch per task; the models of one table or figure share them
+    # (Table 3 and Fig. 5: grid, co_single, co_multi; Table 4: rtt; Fig. 7: dr_*), so that
+    # they differ in what they were trained on, not in how long (paper: 20 000 SR/CO, 5 000
+    # RTT, 10 000 DR batches of all grid trials, 80 / 960 CO single / multi, 128 RTT, 30 DR;
+    # docs/deviations.md)
     tasks:
-      grid: {n_batches: 40, batch_size: 32}
-      co_single: {n_batches: 40, batch_size: 32}
-      co_multi: {n_batches: 40, batch_size: 48}
-      rtt: {n_batches: 20, batch_size: 32}
-      dr_single: {n_batches: 20, batch_size: 30}
-      dr_multi: {n_batches: 20, batch_size: 30}
+      grid: {n_batches: 2000, batch_size: 64}
+      co_single: {n_batches: 2000, batch_size: 64}
+      co_multi: {n_batches: 2000, batch_size: 64}
+      rtt: {n_batches: 1000, batch_size: 64}
+      dr_single: {n_batches: 1000, batch_size: 64}
+      dr_multi: {n_batches: 1000, batch_size: 64}
   # Models that start from a committed checkpoint this workflow trained at a larger scale (see
   # workflow/checkpoints/pretrain/README.md) and train `pretrained_batches` more.
   # use_pretrained: false trains them here from scratch instead.

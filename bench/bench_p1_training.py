@@ -1,10 +1,20 @@
 """One P1 training step (64 trials x 100 steps, forward + backward + Adam) on MotorNet's arm26:
 ours (E/I RNN + task net + composite loss) vs MotorNet's own ``PolicyGRU`` loop on the same
-effector (``RandomTargetReach``, L1 endpoint loss), one thread each.
+effector (``RandomTargetReach``, L1 endpoint loss), one thread each; then stacked training
+(:func:`motorloop.train.supervised.train_group`): one step of K = 8 models against 8 steps of
+one model, and its time per model against MotorNet's loop.
 
-Prints ours, the reference and the ratio (reference / ours; > 1 means ours is faster).
+The steps are those of ``train_group``: each model's noise drawn from its own generator, one
+rollout of the stack, the composite loss per model, per-model gradient clipping, Adam, Dale's
+projection. One model alone is the stack of one (what ``train`` runs).
 
-    python bench/bench_p1_training.py [--repeats 7]
+Prints ours, the reference and the ratio (reference / ours; > 1 means ours is faster), and
+
+    stacked K=8: X.Xx per model vs one at a time
+
+the time of 8 single steps divided by the time of one stacked step of 8.
+
+    python bench/bench_p1_training.py [--repeats 9] [--models 8]
 """
 
 import argparse
@@ -18,9 +28,11 @@ from motornet.environment import RandomTargetReach
 from motornet.muscle import RigidTendonHillMuscle
 from motornet.policy import PolicyGRU
 
-from motorloop.models.controller import build_controller
+from motorloop.models.controller import (RolloutNoise, StackedControllers, build_controller,
+                                         draw_noise)
 from motorloop.tasks.reaching import Timing, grid_conditions, make_batch
-from motorloop.train.supervised import batch_tensors, composite_loss
+from motorloop.train.supervised import (LossWeights, _clip_per_model, composite_loss,
+                                        stacked_batch_tensors)
 
 BATCH, STEPS, HIDDEN = 64, 100, 100
 
@@ -40,34 +52,49 @@ def reference_step(env, policy, optimizer):
     optimizer.step()
 
 
-def our_step(controller, batch, refs, optimizer, generator):
-    params = [p for g in optimizer.param_groups for p in g["params"]]
-    out = controller.rollout(batch.joint0, batch.task_input, noise=True, generator=generator,
-                             record_hidden=False)
-    loss, _ = composite_loss(out, refs)
-    optimizer.zero_grad()
-    loss.backward()
-    torch.nn.utils.clip_grad_norm_(params, 1.0)
-    optimizer.step()
-    controller.rnn.project_()
+def stacked_trainer(n_models, batch):
+    """One training step of ``n_models`` stacked models on ``batch`` (each model its own
+    noise), as train_group takes it."""
+    controllers = [build_controller(n_units=HIDDEN, seed=k, env_options={"feedback_noise": 0.1})
+                   for k in range(n_models)]
+    stack = StackedControllers(controllers)
+    params = list(stack.weights)
+    optimizer = torch.optim.Adam(params, lr=1e-3)
+    refs = stacked_batch_tensors([batch] * n_models, batch.n_steps)
+    joint0, task_input = (np.stack([x] * n_models) for x in (batch.joint0, batch.task_input))
+    generators = [torch.Generator().manual_seed(k) for k in range(n_models)]
+
+    def step():
+        noise = RolloutNoise.stack([draw_noise(stack.rnn, BATCH, batch.n_steps, 0.1, gen)
+                                    for gen in generators], batch.n_steps)
+        out = stack.rollout(joint0, task_input, noise)
+        loss, _ = composite_loss(out, refs, [LossWeights()] * n_models)
+        optimizer.zero_grad()
+        loss.sum().backward()
+        _clip_per_model(params, 1.0)
+        optimizer.step()
+        stack.project_()
+    return step
 
 
-def timed_pair(fn_a, fn_b, repeats):
-    """Median times of two steps run alternately, so that load from other processes on a shared
-    machine falls on both alike."""
-    fn_a(), fn_b()  # warm-up
-    times_a, times_b = [], []
+def timed(fns, repeats):
+    """Median times of steps run in turn, so that load from other processes on a shared
+    machine falls on all alike."""
+    for fn in fns:
+        fn()  # warm-up
+    times = [[] for _ in fns]
     for _ in range(repeats):
-        for fn, times in ((fn_a, times_a), (fn_b, times_b)):
+        for fn, own in zip(fns, times):
             start = time.perf_counter()
             fn()
-            times.append(time.perf_counter() - start)
-    return statistics.median(times_a), statistics.median(times_b)
+            own.append(time.perf_counter() - start)
+    return [statistics.median(t) for t in times]
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeats", type=int, default=9)
+    parser.add_argument("--models", type=int, default=8)
     args = parser.parse_args()
     torch.set_num_threads(1)
 
@@ -76,7 +103,6 @@ def main():
     policy = PolicyGRU(env.observation_space.shape[0], HIDDEN, env.n_muscles, device="cpu")
     ref_opt = torch.optim.Adam(policy.parameters(), lr=1e-3)
 
-    controller = build_controller(n_units=HIDDEN, seed=0, env_options={"feedback_noise": 0.1})
     rng = np.random.default_rng(0)
     conds = grid_conditions(15)
     # trials cut to exactly 100 steps: short delays and the quick reaches of the grid
@@ -84,15 +110,17 @@ def main():
     quick = np.flatnonzero(conds.durations[:, 0] <= 0.6)
     batch = make_batch(conds, timing, rng, index=rng.choice(quick, BATCH), catch_fraction=0.1,
                        n_steps=STEPS)
-    refs = batch_tensors(batch)
-    ours_opt = torch.optim.Adam(controller.parameters(), lr=1e-3)
-    gen = torch.Generator().manual_seed(0)
 
-    ours, ref = timed_pair(lambda: our_step(controller, batch, refs, ours_opt, gen),
-                           lambda: reference_step(env, policy, ref_opt), args.repeats)
+    k = args.models
+    ours, stacked, ref = timed([stacked_trainer(1, batch), stacked_trainer(k, batch),
+                                lambda: reference_step(env, policy, ref_opt)], args.repeats)
     print(f"P1 training step, {BATCH} trials x {STEPS} steps, forward + backward + Adam, 1 thread: "
           f"ours (E/I RNN N={HIDDEN} + task net + composite loss) {ours:.3f} s, MotorNet PolicyGRU "
           f"(hidden {HIDDEN}) {ref:.3f} s, ratio {ref / ours:.2f}x")
+    print(f"stacked K={k}: {k * ours / stacked:.1f}x per model vs one at a time "
+          f"({stacked:.3f} s per step of {k} models, {ours:.3f} s per step of one)")
+    print(f"stacked K={k} throughput: {stacked / k:.4f} s per model-step, MotorNet PolicyGRU "
+          f"{ref:.3f} s per step, ratio {ref * k / stacked:.1f}x")
 
 
 if __name__ == "__main__":

@@ -67,8 +67,8 @@ def test_a_controller_is_its_seeds_and_has_its_specs_shape(p1):
     assert _equal(_state(a), _state(b))
     assert not torch.equal(a.rnn.w_rec, other.rnn.w_rec)
     assert tuple(a.rnn.w_rec.shape) == (12, 12)
-    dr = new_controller(specs["dr_single_sr"], p1["model"], 3)
-    assert dr.task_net.hidden.weight.shape[1] == 6 == specs["dr_single_sr"].n_task_inputs
+    dr = new_controller(specs["dr_single_sr_dense"], p1["model"], 3)
+    assert dr.task_net.hidden.weight.shape[1] == 6 == specs["dr_single_sr_dense"].n_task_inputs
     assert a.task_net.hidden.weight.shape[1] == 4
 
 
@@ -96,9 +96,9 @@ def test_a_child_with_another_task_net_keeps_its_own(p1, tmp_path):
     specs = model_specs(p1)
     _train(p1, "sr_dense", 1, tmp_path / "sr.pt")
     parent = torch.load(tmp_path / "sr.pt", weights_only=True)["model"]
-    dr = new_controller(specs["dr_single_sr"], p1["model"], 1)
+    dr = new_controller(specs["dr_single_sr_dense"], p1["model"], 1)
     fresh = _state(dr)
-    load_parent(dr, tmp_path / "sr.pt", specs["dr_single_sr"])
+    load_parent(dr, tmp_path / "sr.pt", specs["dr_single_sr_dense"])
     assert _equal(_state(dr), parent, "rnn.")
     assert _equal(_state(dr), fresh, "task_net.")  # 6 inputs: the parent's 4-input net won't fit
     co = new_controller(specs["co_tuned"], p1["model"], 1)

@@ -14,6 +14,7 @@ from tests.conftest import ROOT
 from motorloop.errors import InputError
 from motorloop.io.artifacts import provenance, write_artifact
 from motorloop.steps import pretrain as steps
+from motorloop.train.supervised import curves_dataset
 from motorloop.pretrain.registry import model_specs, task_settings
 
 
@@ -153,6 +154,25 @@ def _pairs_file(path, pair_scores):
     return str(path)
 
 
+def _training_files(tmp_path, models, batches=4, trials=8):
+    """Training curves and behaviour files of ``models``: ``batches`` batches of ``trials``
+    trials each; endpoint errors 1, 2, 3 cm on the own task's test set (median 2 cm) and 50 cm
+    on another test set, which the tables must leave out."""
+    curves, behaviour = [], []
+    for model in models:
+        path = tmp_path / f"{model}_curves.nc"
+        write_artifact(curves_dataset({"loss": [1.0] * batches, "n_trials": [trials] * batches,
+                                       "wall_s": list(range(batches))}), path, provenance("test"))
+        curves.append(str(path))
+        ds = xr.Dataset({"endpoint_error": ("condition", [0.01, 0.02, 0.03, 0.5]),
+                         "test_set": ("condition", ["own", "own", "own", "other"])})
+        ds.attrs.update(model=model, own_test_set="own")
+        path = tmp_path / f"{model}_behaviour.nc"
+        write_artifact(ds, path, provenance("test"))
+        behaviour.append(str(path))
+    return {"curves": curves, "behaviour": behaviour}
+
+
 def _table3_outputs(tmp_path):
     return Namedlist(fromdict={"csv": str(tmp_path / "t3.csv"), "nc": str(tmp_path / "t3.nc")})
 
@@ -169,9 +189,15 @@ def test_table3_deltas_are_paired_against_each_monkeys_own_baseline(tmp_path):
     models = [_scores(tmp_path / f"{m}.nc", m, everyone, [monkey[s] + d for s in everyone])
               for m, d in offsets.items()]
     out = _table3_outputs(tmp_path)
-    steps.make_table3(_named(monkey_pairs=pairs, models=models), out,
+    steps.make_table3(_named(monkey_pairs=pairs, models=models,
+                             **_training_files(tmp_path, offsets, batches=5)), out,
                       {"rows": list(offsets), "bootstrap": BOOTSTRAP, "statistics": STATISTICS})
     table = xr.load_dataset(out.nc)
+    # each model row shows its budget and its median error on its own task's test set
+    assert table["batches"].sel(model=list(offsets)).values.tolist() == [5, 5, 5]
+    assert table["trials_per_batch"].sel(model="better") == 8
+    assert table["endpoint_error_cm"].sel(model="close") == pytest.approx(2.0)
+    assert np.isnan(table["batches"].sel(model="monkey"))
     for monkey_name in ("C", "M"):
         row = table.sel(monkey=monkey_name)
         for model, delta in offsets.items():
@@ -207,7 +233,8 @@ def test_table3_refuses_a_monkey_with_one_session_and_writes_nothing(tmp_path):
     model = _scores(tmp_path / "sr.nc", "sr_dense", ["C_1", "C_2", "M_1"], [7.0, 7.1, 7.2])
     out = _table3_outputs(tmp_path)
     with pytest.raises(InputError, match=r"pairs\.nc: subject_a: monkey M has one session"):
-        steps.make_table3(_named(monkey_pairs=pairs, models=[model]), out,
+        steps.make_table3(_named(monkey_pairs=pairs, models=[model],
+                                 **_training_files(tmp_path, ["sr_dense"])), out,
                           {"rows": ["sr_dense"], "bootstrap": BOOTSTRAP,
                            "statistics": STATISTICS})
     assert not (tmp_path / "t3.nc").exists() and not (tmp_path / "t3.csv").exists()
@@ -224,7 +251,8 @@ def test_table4_measures_from_the_best_row_and_prints_p_below_the_resolution(tmp
         paths += [_scores(tmp_path / f"{name}.nc", name, ["I_rtt"], [score])
                   for name, score in zip(rows[row], scores)]
     out = Namedlist(fromdict={"csv": str(tmp_path / "t4.csv"), "nc": str(tmp_path / "t4.nc")})
-    steps.make_table4(_named(comparisons=paths), out, {
+    names = [name for row in rows.values() for name in row]
+    steps.make_table4(_named(models=paths, **_training_files(tmp_path, names)), out, {
         "rows": rows, "bootstrap": {"n_boot": 500, "confidence_level": 0.95, "seed": 0},
         "statistics": STATISTICS})
     table = xr.load_dataset(out.nc)
@@ -237,6 +265,23 @@ def test_table4_measures_from_the_best_row_and_prints_p_below_the_resolution(tmp
     assert str(table["p_holm_text"].sel(row="scratch").values) == "< 0.008"
     assert str(table["p_text"].sel(row="sr_dense").values) == "1"  # the reference itself
     assert str(table["p_holm_text"].sel(row="sr_dense").values) == ""
+    assert set(table["batches"].values) == {4} and set(table["endpoint_error_cm"].values) == {2.0}
+
+
+def test_a_table_row_whose_models_trained_for_different_budgets_is_refused(tmp_path):
+    rows = {"sr_dense": ["rtt_a", "rtt_b"], "scratch": ["rtt_c", "rtt_d"]}
+    paths = [_scores(tmp_path / f"{name}.nc", name, ["I_rtt"], [0.1 * k])
+             for k, name in enumerate(sum(rows.values(), []))]
+    files = _training_files(tmp_path, ["rtt_a", "rtt_c", "rtt_d"])
+    (tmp_path / "b").mkdir()
+    files_b = _training_files(tmp_path / "b", ["rtt_b"], batches=9)
+    inputs = _named(models=paths, curves=files["curves"] + files_b["curves"],
+                    behaviour=files["behaviour"] + files_b["behaviour"])
+    out = Namedlist(fromdict={"csv": str(tmp_path / "t4.csv"), "nc": str(tmp_path / "t4.nc")})
+    with pytest.raises(ValueError, match="row sr_dense: .*different budgets"):
+        steps.make_table4(inputs, out, {"rows": rows, "bootstrap": BOOTSTRAP,
+                                        "statistics": STATISTICS})
+    assert not (tmp_path / "t4.nc").exists()
 
 
 def test_the_dsa_co_step_writes_the_model_types_and_their_pairs(tmp_path):

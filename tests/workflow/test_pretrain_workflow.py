@@ -51,7 +51,7 @@ def test_model_activity_has_the_recordings_time_grid(tiny_run):
                             dims={"rates": ("condition", "time", "unit")})
     assert model.sizes["condition"] == session.sizes["condition"]
     assert model["time"].values == pytest.approx(session["time"].values)
-    dr = read_artifact(tiny_run / P1 / "activity/dr_multi_sr.nc")
+    dr = read_artifact(tiny_run / P1 / "activity/dr_multi_sr_dense.nc")
     recorded = read_artifact(tiny_run / "results/neural/sessions/C_dr.nc")
     assert dr["rates"].shape[:2] == recorded["rates"].shape[:2]
 
@@ -90,10 +90,13 @@ def test_table4_and_the_family_dr_and_reverse_transfer_tables(tiny_run):
     others = table4[table4.row != best.row]
     assert (others.delta > 0).all() and others.p_holm.between(0, 1).all()
     families = pd.read_csv(tiny_run / P1 / "tables/families.csv")
-    assert set(families.family) == {"SR", "CO"} and set(families.method) == {"dsa", "cca"}
+    assert set(families.family) == {"SR", "CO", "DR"} and set(families.method) == {"dsa", "cca"}
+    family_pairs = pd.read_csv(tiny_run / P1 / "tables/families_pairs.csv")
+    assert len(family_pairs) == 3 * 2 and family_pairs.p_holm.between(0, 1).all()
+    assert (family_pairs.p_holm >= family_pairs.p).all()
     dr = pd.read_csv(tiny_run / P1 / "tables/dr_dsa.csv")
-    assert set(dr.model) == {"dr_single_sr", "dr_multi_sr", "dr_single_scratch",
-                             "dr_multi_scratch"}
+    assert set(dr.model) == {f"dr_{v}_{start}" for v in ("single", "multi")
+                             for start in ("sr_dense", "sr_moderate", "sr_sparse", "scratch")}
     reverse = pd.read_csv(tiny_run / P1 / "tables/reverse_transfer.csv")
     assert set(reverse.model) == {"co_from_dr_single", "co_from_dr_multi", "co_tuned", "sr_dense"}
     assert set(reverse.monkey) == {"C", "M"} and set(reverse.method) == {"dsa", "cca"}

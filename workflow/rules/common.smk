@@ -6,7 +6,7 @@ import yaml
 from motorloop.config import check_config, load_schema
 from motorloop.musim.reaching import snapshot_rounds
 from motorloop.pretrain.registry import (dr_models, dsa_co_models, evaluation_settings,
-                                         group_of, model_specs,
+                                         family_models, group_of, model_specs, own_test_set,
                                          reverse_transfer_models, rtt_models, size_models,
                                          table3_models, task_settings, training_groups)
 
@@ -177,6 +177,14 @@ def pretrain_comparison_sessions(wildcards):
 def pretrain_comparison(models, method):
     return expand("results/p1_pretrain/comparisons/{model}_{method}.nc", model=models,
                   method=method)
+
+
+def pretrain_curves(models):
+    return expand("results/p1_pretrain/models/{model}_curves.nc", model=models)
+
+
+def pretrain_behaviour(models):
+    return expand("results/p1_pretrain/behaviour/{model}.nc", model=models)
 
 
 def pretrain_figure(name):

@@ -131,6 +131,8 @@ rule make_table3:
     input:
         monkey_pairs="results/neural/analysis/cca_pairs.nc",
         models=pretrain_comparison(table3_models(P1), "cca"),
+        curves=pretrain_curves(table3_models(P1)),
+        behaviour=pretrain_behaviour(table3_models(P1)),
     output:
         csv=report("results/p1_pretrain/tables/table3.csv", caption="../report/pretrain_table3.rst",
                    category=P1_CATEGORY, subcategory="Tables", labels={"table": "table3"}),
@@ -152,7 +154,9 @@ rule make_table3:
 
 rule make_table4:
     input:
-        [p for names in rtt_models(P1).values() for p in pretrain_comparison(names, "dsa")],
+        models=[p for names in rtt_models(P1).values() for p in pretrain_comparison(names, "dsa")],
+        curves=pretrain_curves(sum(rtt_models(P1).values(), [])),
+        behaviour=pretrain_behaviour(sum(rtt_models(P1).values(), [])),
     output:
         csv=report("results/p1_pretrain/tables/table4.csv", caption="../report/pretrain_table4.rst",
                    category=P1_CATEGORY, subcategory="Tables", labels={"table": "table4"}),
@@ -200,17 +204,22 @@ rule make_dsa_co_table:
 
 rule make_family_table:
     input:
-        dsa=pretrain_comparison(table3_models(P1), "dsa"),
-        cca=pretrain_comparison(table3_models(P1), "cca"),
+        dsa=pretrain_comparison(family_models(P1), "dsa"),
+        cca=pretrain_comparison(family_models(P1), "cca"),
     output:
         csv=report("results/p1_pretrain/tables/families.csv", caption="../report/pretrain_families.rst",
                    category=P1_CATEGORY, subcategory="Tables", labels={"table": "families"}),
         nc="results/p1_pretrain/tables/families.nc",
+        pairs_csv=report("results/p1_pretrain/tables/families_pairs.csv",
+                         caption="../report/pretrain_families_pairs.rst", category=P1_CATEGORY,
+                         subcategory="Tables", labels={"table": "families_pairs"}),
+        pairs_nc="results/p1_pretrain/tables/families_pairs.nc",
     log:
         "results/logs/make_family_table/families.log",
     benchmark:
         "results/benchmarks/make_family_table/families.tsv",
     params:
+        alpha=P1["statistics"]["alpha"],
         code=code_version("make_family_table"),
     conda:
         ENV
@@ -220,8 +229,8 @@ rule make_family_table:
 
 rule make_dr_table:
     input:
-        dsa=pretrain_comparison(dr_models(), "dsa"),
-        cca=pretrain_comparison(dr_models(), "cca"),
+        dsa=pretrain_comparison(dr_models(P1), "dsa"),
+        cca=pretrain_comparison(dr_models(P1), "cca"),
     output:
         csv=report("results/p1_pretrain/tables/dr_dsa.csv", caption="../report/pretrain_dr_dsa.rst",
                    category=P1_CATEGORY, subcategory="Tables", labels={"table": "dr_dsa"}),
@@ -338,8 +347,8 @@ rule plot_pretrain_fig6:
 
 rule plot_pretrain_fig7:
     input:
-        behaviour="results/p1_pretrain/behaviour/dr_multi_sr.nc",
-        comparisons=pretrain_comparison(dr_models(), "cca"),
+        behaviour="results/p1_pretrain/behaviour/dr_multi_sr_dense.nc",
+        comparisons=pretrain_comparison(dr_models(P1), "cca"),
     output:
         **pretrain_figure("fig7"),
     log:
@@ -347,6 +356,7 @@ rule plot_pretrain_fig7:
     benchmark:
         "results/benchmarks/plot_pretrain_fig7/fig7.tsv",
     params:
+        test_set=own_test_set("dr_multi"),
         code=code_version("plot_pretrain_fig7"),
     conda:
         ENV
@@ -358,6 +368,6 @@ P1_TARGETS = [
     *expand("results/p1_pretrain/figures/fig{n}.png", n=range(3, 8)),
     *expand("results/p1_pretrain/tables/{table}.csv",
             table=["table3", "table4", "dsa_co", "dsa_co_pairs", "dr_dsa", "families",
-                   "reverse_transfer"]),
+                   "families_pairs", "reverse_transfer"]),
     *expand("results/p1_pretrain/behaviour/{model}.nc", model=P1_MODELS),
 ]

@@ -193,7 +193,9 @@ def evaluation_conditions(name: str, tasks: dict, evaluation: dict, dt: float, s
     ----------
     name : str
         ``grid`` (the dense joint grid), ``cartesian``, ``random`` (random point pairs), ``co``
-        (centre-out, ``pretrain.tasks.co_single``), ``dr`` (double reaches with a turn) or ``rtt``.
+        (centre-out, ``pretrain.tasks.co_single``), ``dr`` (the recorded double reaches, a turn
+        of ``pretrain.evaluation.dr_conditions``), ``dr_single`` or ``dr_multi`` (a DR model's
+        training layout, ``pretrain.tasks.dr_*``) or ``rtt``.
     tasks : dict
         ``pretrain.tasks`` (or :func:`motorloop.pretrain.registry.evaluation_settings` of the model).
     evaluation : dict
@@ -224,6 +226,8 @@ def evaluation_conditions(name: str, tasks: dict, evaluation: dict, dt: float, s
         return random_conditions(evaluation["n_random"], rng, **pairs), timing
     if name == "co":
         return co_conditions(tasks["co_single"]), timing
+    if name in ("dr_single", "dr_multi"):  # a DR model's own training layout
+        return dr_conditions(tasks[name], f"pretrain.tasks.{name}"), timing
     if name == "dr":
         d = evaluation["dr_conditions"]
         with layout_error("pretrain.evaluation.dr_conditions"):

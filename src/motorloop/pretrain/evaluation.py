@@ -10,7 +10,7 @@ import xarray as xr
 
 from motorloop.models.controller import Controller
 from motorloop.pretrain.conditions import evaluation_conditions
-from motorloop.pretrain.registry import ModelSpec
+from motorloop.pretrain.registry import ModelSpec, own_test_set
 from motorloop.train.evaluate import activity, behaviour, check_activity
 
 log = logging.getLogger("motorloop")
@@ -53,7 +53,8 @@ def behaviour_on_test_sets(controller: Controller, spec: ModelSpec, test_sets: M
                  100 * ds.attrs["median_endpoint_error_m"], ds.attrs["median_trajectory_cc"])
         parts.append(ds.assign_coords(test_set=("condition", [name] * len(conditions))))
     result = xr.concat(parts, dim="condition", join="outer", combine_attrs="drop")
-    result.attrs.update(model=spec.name, family=spec.family, task=spec.task)
+    result.attrs.update(model=spec.name, family=spec.family, task=spec.task,
+                        own_test_set=own_test_set(spec.task))
     return result
 
 

@@ -355,10 +355,11 @@ def plot_fig6(data: xr.Dataset):
     return fig
 
 
-def fig7_data(behaviour: xr.Dataset, comparisons: dict[str, xr.Dataset],
+def fig7_data(behaviour: xr.Dataset, comparisons: dict[str, xr.Dataset], test_set: str,
               n: int = 8) -> xr.Dataset:
-    """DR: example double reaches of one model, CCA curves and AUCs of the DR models."""
-    reaches = reach_data(behaviour, "dr", n)
+    """DR: example double reaches of one model on its test set ``test_set`` (its own training
+    layout), CCA curves and AUCs of the DR models."""
+    reaches = reach_data(behaviour, test_set, n)
     cc = _cc_summary(comparisons)
     return xr.merge([reaches, cc])
 

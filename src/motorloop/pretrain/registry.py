@@ -12,8 +12,8 @@ Names and roles (P1 §2.2.4, Table 2):
 - ``co_tuned``: SR Dense with its task net fine-tuned on centre-out (RNN frozen);
 - ``rtt_sr_<density>_s<k>``, ``rtt_scratch_s<k>``: random target touch, fine-tuned from an SR
   model or from scratch, seed ``k`` (Table 4);
-- ``dr_<single|multi>_sr``, ``dr_<single|multi>_scratch``: double reach, fine-tuned from SR
-  Dense (a new 6-input task net) or from scratch (Fig. 7);
+- ``dr_<single|multi>_sr_<density>``, ``dr_<single|multi>_scratch``: double reach, fine-tuned
+  from each SR model (a new 6-input task net) or from scratch (Fig. 7);
 - ``co_from_dr_<single|multi>``: reverse transfer (P1 §3.4), the DR Single or Multi scratch RNN
   with a new 4-input task net tuned on centre-out.
 """
@@ -110,8 +110,9 @@ def model_specs(p1: dict) -> dict[str, ModelSpec]:
                 seed=base_seed + k, family="SR")
         add(f"rtt_scratch_s{k}", "rtt", seed=base_seed + k, family="RTT")
     for variant in ("single", "multi"):
-        add(f"dr_{variant}_sr", f"dr_{variant}", parent="sr_dense", trainable="task_net",
-            family="SR")
+        for density in densities:
+            add(f"dr_{variant}_sr_{density}", f"dr_{variant}", parent=f"sr_{density}",
+                trainable="task_net", family="SR")
         add(f"dr_{variant}_scratch", f"dr_{variant}", family="DR")
     for variant in ("single", "multi"):
         add(f"co_from_dr_{variant}", "co_single", parent=f"dr_{variant}_scratch",
@@ -139,9 +140,10 @@ def rtt_models(p1: dict) -> dict[str, list[str]]:
     return rows
 
 
-def dr_models() -> list[str]:
-    """The double-reach models (fine-tuned from SR Dense, and from scratch)."""
-    return ["dr_single_sr", "dr_multi_sr", "dr_single_scratch", "dr_multi_scratch"]
+def dr_models(p1: dict) -> list[str]:
+    """The double-reach models: fine-tuned from each SR model, and from scratch (P1 §3.4)."""
+    return [f"dr_{variant}_{start}" for variant in ("single", "multi")
+            for start in [f"sr_{d}" for d in p1["tasks"]["densities"]] + ["scratch"]]
 
 
 def reverse_transfer_models() -> dict[str, list[str]]:
@@ -149,6 +151,12 @@ def reverse_transfer_models() -> dict[str, list[str]]:
     and, for reference, SR Dense tuned the same way (``co_tuned``) and zero-shot."""
     return {"reverse": ["co_from_dr_single", "co_from_dr_multi"],
             "reference": ["co_tuned", "sr_dense"]}
+
+
+def family_models(p1: dict) -> list[str]:
+    """The models of the family comparison on the CO recordings: the SR and CO models of
+    Table 3 and the DR family's RNNs run on centre-out (the reverse-transfer models)."""
+    return table3_models(p1) + reverse_transfer_models()["reverse"]
 
 
 def dsa_co_models(p1: dict) -> list[str]:
@@ -171,12 +179,23 @@ def task_settings(spec: ModelSpec, tasks: dict) -> dict:
     return {k: tasks[k] for k in (spec.task, "timing")}
 
 
+def own_test_set(task: str) -> str:
+    """The test set of a training task (:data:`TASK_FAMILY`): the dense joint grid for the SR
+    grid, the centre-out ring, fresh RTT sequences, or a DR model's own training layout (every
+    one of its double reaches, not the recorded turns)."""
+    if task == "grid":
+        return "grid"
+    family = TASK_FAMILY[task]
+    return task if family == "dr" else COMPARISON_TASK[family]
+
+
 def behaviour_test_sets(spec: ModelSpec) -> list[str]:
     """The test sets a model's behaviour is scored on (P1 §3.1): SR models on the dense joint
-    grid, a Cartesian grid, random pairs and zero-shot centre-out; the others on their task."""
+    grid, a Cartesian grid, random pairs and zero-shot centre-out; the others on their own task
+    (:func:`own_test_set`)."""
     if spec.task == "grid":
         return ["grid", "cartesian", "random", "co"]
-    return [spec.comparison_task]
+    return [own_test_set(spec.task)]
 
 
 def evaluation_settings(spec: ModelSpec, tasks: dict) -> dict:
@@ -186,7 +205,8 @@ def evaluation_settings(spec: ModelSpec, tasks: dict) -> dict:
     keys = ["timing"]
     if sets & {"grid", "cartesian", "random"}:
         keys += ["speeds_m_s", "distance_range_m", "shoulder_range_deg", "elbow_range_deg"]
-    keys += [key for test, key in (("co", "co_single"), ("rtt", "rtt")) if test in sets]
+    keys += [key for test, key in (("co", "co_single"), ("rtt", "rtt"), ("dr_single", "dr_single"),
+                                   ("dr_multi", "dr_multi")) if test in sets]
     settings = {key: tasks[key] for key in keys}
     if "grid" in sets:
         settings["densities"] = {"dense": tasks["densities"]["dense"]}

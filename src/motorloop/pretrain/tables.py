@@ -18,6 +18,7 @@ from itertools import combinations
 
 import numpy as np
 import pandas as pd
+import scipy.stats
 import xarray as xr
 
 from motorloop.errors import InputError
@@ -352,6 +353,69 @@ def table4(comparisons: Comparisons, rows: Mapping[str, Sequence[str]], bootstra
     return table
 
 
+def with_training(table: xr.Dataset, dim: str, rows: Mapping[str, Sequence[str]],
+                  curves: Mapping[str, xr.Dataset],
+                  behaviours: Mapping[str, xr.Dataset]) -> xr.Dataset:
+    """``table`` with each row's training budget and task performance beside its similarity.
+
+    Parameters
+    ----------
+    table : xarray.Dataset
+        A table over ``dim``.
+    dim : str
+        Its row dimension; a row not in ``rows`` (the Monkey row) gets NaN.
+    rows : mapping
+        Row -> the models it summarises (one, or one per seed).
+    curves : mapping
+        Model name -> its training curves (:func:`motorloop.train.supervised.train_group`).
+    behaviours : mapping
+        Model name -> its behaviour on its test sets, with ``test_set`` and ``endpoint_error``
+        per condition; the attribute ``own_test_set`` names the test set of its own task.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``table`` with ``batches`` (batches trained), ``trials_per_batch`` (median over them)
+        and ``endpoint_error_cm`` (median endpoint error of the row's models on their own
+        task's test set, noise-free).
+
+    Raises
+    ------
+    ValueError
+        If the models of one row trained for different budgets.
+    """
+    columns = {"batches": [], "trials_per_batch": [], "endpoint_error_cm": []}
+    for row in table[dim].values:
+        names = rows.get(str(row), [])
+        if not names:
+            for values in columns.values():
+                values.append(np.nan)
+            continue
+        budgets = {(curves[n].sizes["batch"], float(np.median(curves[n]["n_trials"])))
+                   for n in names}
+        if len(budgets) > 1:
+            raise ValueError(f"row {row}: its models {list(names)} trained for different "
+                             f"budgets (batches, trials per batch) {sorted(budgets)}")
+        (batches, trials), = budgets
+        errors = np.concatenate([
+            b["endpoint_error"].values[b["test_set"].values == b.attrs["own_test_set"]]
+            for b in (behaviours[n] for n in names)])
+        columns["batches"].append(batches)
+        columns["trials_per_batch"].append(trials)
+        columns["endpoint_error_cm"].append(100 * float(np.median(errors)))
+    out = table.assign({name: (dim, values) for name, values in columns.items()})
+    out["endpoint_error_cm"].attrs["description"] = (
+        "median endpoint error (cm) of the row's models on their own task's test set")
+    return out
+
+
+def _family_scores(comparisons: Comparisons) -> dict[str, list[float]]:
+    groups: dict[str, list] = {}
+    for ds in comparisons.values():
+        groups.setdefault(ds.attrs["family"], []).extend(ds["score"].values.tolist())
+    return groups
+
+
 def family_table(comparisons: Mapping[str, Comparisons]) -> xr.Dataset:
     """Model families on the CO recordings: mean DSA and CC-AUC per family over (model, session)
     scores, and Kruskal-Wallis across the families.
@@ -369,9 +433,7 @@ def family_table(comparisons: Mapping[str, Comparisons]) -> xr.Dataset:
     """
     parts = []
     for method in METHODS:
-        groups: dict[str, list] = {}
-        for ds in comparisons[method].values():
-            groups.setdefault(ds.attrs["family"], []).extend(ds["score"].values.tolist())
+        groups = _family_scores(comparisons[method])
         test = kruskal_wallis(groups)
         parts.append(xr.Dataset(
             {"mean": ("family", [np.mean(groups[f]) for f in test["group"].values]),
@@ -379,6 +441,47 @@ def family_table(comparisons: Mapping[str, Comparisons]) -> xr.Dataset:
              "kruskal_p": test["p"]},
             coords={"family": test["group"].values}).expand_dims(method=[method]))
     return xr.concat(parts, dim="method")
+
+
+def family_pairs(comparisons: Mapping[str, Comparisons], alpha: float) -> xr.Dataset:
+    """Every pair of model families on the CO recordings, per method: the difference of their
+    mean scores and the two-sided Mann-Whitney U test (scipy) on their (model, session) scores,
+    the pairwise test that goes with Kruskal-Wallis, with Holm over the pairs of a method.
+
+    Parameters
+    ----------
+    comparisons : mapping
+        ``dsa`` and ``cca`` -> model name -> its comparison (attribute ``family``).
+    alpha : float
+        Holm's family-wise error rate.
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``method`` and ``pair`` (``family_a``, ``family_b``): ``delta`` (mean a - mean b),
+        ``u``, ``p`` and ``p_holm``, ``reject_holm``.
+    """
+    parts = []
+    for method in METHODS:
+        groups = _family_scores(comparisons[method])
+        pairs = list(combinations(sorted(groups), 2))
+        tests = [scipy.stats.mannwhitneyu(groups[a], groups[b], alternative="two-sided")
+                 for a, b in pairs]
+        names = [f"{a}-{b}" for a, b in pairs]
+        p = xr.DataArray([t.pvalue for t in tests], dims="pair", coords={"pair": names})
+        corrected = holm(p, dim="pair", alpha=alpha)
+        parts.append(xr.Dataset(
+            {"family_a": ("pair", [a for a, _ in pairs]),
+             "family_b": ("pair", [b for _, b in pairs]),
+             "delta": ("pair", [np.mean(groups[a]) - np.mean(groups[b]) for a, b in pairs]),
+             "u": ("pair", [t.statistic for t in tests]), "p": p,
+             "p_holm": corrected["p_holm"], "reject_holm": corrected["reject"]},
+            coords={"pair": names}).expand_dims(method=[method]))
+    table = xr.concat(parts, dim="method")
+    table.attrs.update(test="two-sided Mann-Whitney U (scipy.stats.mannwhitneyu) on the "
+                            "(model, session) scores of two families", alpha=alpha,
+                       p_holm="Holm over the family pairs of each method")
+    return table
 
 
 def dr_table(comparisons: Mapping[str, Comparisons]) -> xr.Dataset:

@@ -213,29 +213,40 @@ def compare_model_monkey(inputs, outputs, params):
 # tables
 
 
+def _training(inputs):
+    """The training curves and the behaviour of a table's models, by model name."""
+    curves = {Path(p).name.removesuffix("_curves.nc"): read_artifact(p) for p in inputs.curves}
+    return curves, {ds.attrs["model"]: ds for ds in map(_behaviour, inputs.behaviour)}
+
+
 def make_table3(inputs, outputs, params):
     """Table 3: CCA-AUC model vs monkey per session, Delta to the monkey's cross-session
-    baseline, Holm, Friedman."""
-    from motorloop.pretrain.tables import table3
+    baseline, Holm, Friedman; each row's training budget and endpoint error."""
+    from motorloop.pretrain.tables import table3, with_training
 
+    rows = list(params["rows"])
     table = table3(_monkey_pairs(inputs.monkey_pairs), _comparisons(inputs.models),
-                   list(params["rows"]), params["bootstrap"], params["statistics"],
+                   rows, params["bootstrap"], params["statistics"],
                    pairs_file=inputs.monkey_pairs, model_files=inputs.models)
+    table = with_training(table, "model", {row: [row] for row in rows}, *_training(inputs))
     write_table(table, outputs.csv, outputs.nc, attrs_for("make_table3", params, inputs))
     _log_near_alpha("Table 3", table)
-    log.info("Table 3:\n%s", table[["mean", "delta", "p_text", "p_holm_text"]].to_dataframe())
+    log.info("Table 3:\n%s", table[["mean", "delta", "p_text", "p_holm_text", "batches",
+                                    "endpoint_error_cm"]].to_dataframe())
 
 
 def make_table4(inputs, outputs, params):
     """Table 4: RTT DSA per row over seeds, Delta to the best row with Holm, Kruskal-Wallis."""
-    from motorloop.pretrain.tables import table4
+    from motorloop.pretrain.tables import table4, with_training
 
-    table = table4(_comparisons(inputs), params["rows"], params["bootstrap"],
+    table = table4(_comparisons(inputs.models), params["rows"], params["bootstrap"],
                    params["statistics"])
+    table = with_training(table, "row", params["rows"], *_training(inputs))
     write_table(table, outputs.csv, outputs.nc, attrs_for("make_table4", params, inputs))
     _log_near_alpha("Table 4", table)
     log.info("Table 4 (delta to %s):\n%s", table.attrs["reference_row"],
-             table[["mean", "ci_low", "ci_high", "delta", "p_holm_text"]].to_dataframe())
+             table[["mean", "ci_low", "ci_high", "delta", "p_holm_text", "batches",
+                    "endpoint_error_cm"]].to_dataframe())
 
 
 def make_dsa_co_table(inputs, outputs, params):
@@ -263,12 +274,17 @@ def _log_near_alpha(name: str, table: xr.Dataset) -> None:
 
 
 def make_family_table(inputs, outputs, params):
-    """Model families on the CO recordings: mean DSA and CC-AUC, Kruskal-Wallis."""
-    from motorloop.pretrain.tables import family_table
+    """Model families on the CO recordings: mean DSA and CC-AUC, Kruskal-Wallis, and every pair
+    of families (Mann-Whitney U, Holm)."""
+    from motorloop.pretrain.tables import family_pairs, family_table
 
-    table = family_table(_comparisons_by_method(inputs))
-    write_table(table, outputs.csv, outputs.nc, attrs_for("make_family_table", params, inputs))
-    log.info("families:\n%s", table.to_dataframe())
+    comparisons = _comparisons_by_method(inputs)
+    table, pairs = family_table(comparisons), family_pairs(comparisons, params["alpha"])
+    attrs = attrs_for("make_family_table", params, inputs)
+    write_table(table, outputs.csv, outputs.nc, attrs)
+    write_table(pairs, outputs.pairs_csv, outputs.pairs_nc, attrs)
+    log.info("families:\n%s\npairs:\n%s", table.to_dataframe(),
+             pairs[["delta", "p", "p_holm"]].to_dataframe())
 
 
 def make_dr_table(inputs, outputs, params):
@@ -350,5 +366,6 @@ def plot_pretrain_fig7(inputs, outputs, params):
     """Fig. 7: DR trajectories, velocity profiles, CCA curves and AUCs."""
     from motorloop.pretrain.figures import fig7_data, plot_fig7
 
-    data = fig7_data(_behaviour(inputs.behaviour), _comparisons(inputs.comparisons))
+    data = fig7_data(_behaviour(inputs.behaviour), _comparisons(inputs.comparisons),
+                     params["test_set"])
     _draw(plot_fig7, data, outputs, params, inputs)

@@ -29,10 +29,11 @@ stacked or not, continues.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -374,6 +375,22 @@ def _clip_per_model(params: list[torch.Tensor], max_norm: float) -> torch.Tensor
     return norms
 
 
+@contextlib.contextmanager
+def flush_denormals() -> Iterator[None]:
+    """Treat denormal floats as zero on the CPU for the duration, then switch that off again
+    (torch's default; torch has no getter for the setting).
+
+    The arm's dynamics produce denormal values (below 1e-38), which x86 CPUs compute on
+    some 100 times slower; flushing them speeds stacked training up by a quarter
+    (bench/bench_p1_training.py) and moves no value by more than 1e-38.
+    """
+    torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        torch.set_flush_denormal(False)
+
+
 def _starting_points(members: Sequence[Member], checkpoint) -> list[dict | None]:
     # where each model starts: the group's running checkpoint, else the members' own starts
     names = [m.name for m in members]
@@ -481,50 +498,51 @@ def train_group(members: Sequence[Member], options: TrainOptions,
             "curve_attrs": {name: dict(t.curves.attrs) for name, t in trained.items()}},
             GROUP_FORMAT)
 
-    for b in range(start_batch, options.n_batches):
-        t0 = time.perf_counter()
-        batches, draws = [], []
-        for member in members:
-            rng, gen = batch_streams(member.seed, b)
-            batch = member.sample_batch(rng)
-            draws.append(draw_noise(rnn, batch.n_trials, batch.n_steps, stack.env.feedback_noise,
-                                    gen, device))
-            batches.append(batch)
-        n_trials = {m.name: batch.n_trials for m, batch in zip(members, batches)}
-        if len(set(n_trials.values())) > 1:
-            raise ValueError(f"the models of a group must draw the same number of trials per "
-                             f"batch; batch {b} has {n_trials}")
-        n_steps = max(batch.n_steps for batch in batches)
-        task_input = np.stack([np.pad(batch.task_input,
-                                      ((0, 0), (0, n_steps - batch.n_steps), (0, 0)))
-                               for batch in batches])
-        out = stack.rollout(np.stack([batch.joint0 for batch in batches]), task_input,
-                            RolloutNoise.stack(draws, n_steps))
-        total, terms = composite_loss(out, stacked_batch_tensors(batches, n_steps, device),
-                                      weights, loss_options)
-        optimizer.zero_grad(set_to_none=True)
-        total.sum().backward()
-        grad_norm = _clip_per_model(params, options.grad_clip)
-        optimizer.step()
-        stack.project_()
-        elapsed += time.perf_counter() - t0
-        records = {}
-        for k, member in enumerate(members):
-            record = {"loss": float(total[k].detach()), **{f"loss_{n}": float(v[k].detach())
-                                                  for n, v in terms.items()},
-                      "grad_norm": float(grad_norm[k]), "n_trials": batches[k].n_trials,
-                      "wall_s": elapsed}
-            for name, value in record.items():
-                curves[k][name].append(value)
-            records[member.name] = record
-        if (b + 1) % options.log_every == 0 or b + 1 == options.n_batches:
-            log.info("batch %d/%d, %.1f s: loss %s", b + 1, options.n_batches, elapsed,
-                     ", ".join(f"{name} {r['loss']:.4g}" for name, r in records.items()))
-        if on_batch is not None:
-            on_batch(b, records)
-        if checkpoint is not None and ((b + 1) % options.checkpoint_every == 0
-                                       or b + 1 == options.n_batches):
-            save(result(b + 1))
+    with flush_denormals():
+        for b in range(start_batch, options.n_batches):
+            t0 = time.perf_counter()
+            batches, draws = [], []
+            for member in members:
+                rng, gen = batch_streams(member.seed, b)
+                batch = member.sample_batch(rng)
+                draws.append(draw_noise(rnn, batch.n_trials, batch.n_steps,
+                                        stack.env.feedback_noise, gen, device))
+                batches.append(batch)
+            n_trials = {m.name: batch.n_trials for m, batch in zip(members, batches)}
+            if len(set(n_trials.values())) > 1:
+                raise ValueError(f"the models of a group must draw the same number of trials per "
+                                 f"batch; batch {b} has {n_trials}")
+            n_steps = max(batch.n_steps for batch in batches)
+            task_input = np.stack([np.pad(batch.task_input,
+                                          ((0, 0), (0, n_steps - batch.n_steps), (0, 0)))
+                                   for batch in batches])
+            out = stack.rollout(np.stack([batch.joint0 for batch in batches]), task_input,
+                                RolloutNoise.stack(draws, n_steps))
+            total, terms = composite_loss(out, stacked_batch_tensors(batches, n_steps, device),
+                                          weights, loss_options)
+            optimizer.zero_grad(set_to_none=True)
+            total.sum().backward()
+            grad_norm = _clip_per_model(params, options.grad_clip)
+            optimizer.step()
+            stack.project_()
+            elapsed += time.perf_counter() - t0
+            records = {}
+            for k, member in enumerate(members):
+                record = {"loss": float(total[k].detach()), **{f"loss_{n}": float(v[k].detach())
+                                                      for n, v in terms.items()},
+                          "grad_norm": float(grad_norm[k]), "n_trials": batches[k].n_trials,
+                          "wall_s": elapsed}
+                for name, value in record.items():
+                    curves[k][name].append(value)
+                records[member.name] = record
+            if (b + 1) % options.log_every == 0 or b + 1 == options.n_batches:
+                log.info("batch %d/%d, %.1f s: loss %s", b + 1, options.n_batches, elapsed,
+                         ", ".join(f"{name} {r['loss']:.4g}" for name, r in records.items()))
+            if on_batch is not None:
+                on_batch(b, records)
+            if checkpoint is not None and ((b + 1) % options.checkpoint_every == 0
+                                           or b + 1 == options.n_batches):
+                save(result(b + 1))
     trained = result(max(start_batch, options.n_batches))
     if checkpoint is not None and not Path(checkpoint).is_file():
         save(trained)  # nothing to train (0 batches): the starting models are the result
