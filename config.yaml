@@ -199,12 +199,15 @@ pretrain:
     dt_s: 0.01
     sigma_rec: 0.15
     # The paper's text writes sqrt(2/alpha) ("song"); the authors' code uses sqrt(2 alpha)
-    # ("authors"). Why not "song": docs/measurements.md (p1).
+    # ("authors": RevuBu/Pretrained_RNN model/rnn.py: RNNCell.forward). Why not "song":
+    # docs/measurements.md (p1); every deviation from the paper: docs/deviations.md.
     noise_scaling: authors
-    feedback_noise: 0.01      # paper 0.10 (authors' code 0.01)
+    # paper 0.10 (authors' code 0.01: training/params.py: default_params)
+    feedback_noise: 0.01
     spectral_radius: 1.5
-    # Initial readout bias; paper 0.6 (why not: docs/measurements.md, p1). -5 (MotorNet's
-    # policy default) starts the arm relaxed.
+    # Initial readout bias; paper 0.6 (why not: docs/measurements.md, p1), authors' code -0.6
+    # (model/rnn.py: RNNCell.__init__). -5 (our choice: MotorNet's policy default) starts the
+    # arm relaxed.
     b_out_init: -5.0
     h0_std: 0.1
     enforce_dale: true
@@ -213,7 +216,8 @@ pretrain:
   tasks:
     speeds_m_s: [0.25, 0.4, 0.5]          # motor-vigor inputs (mean reach speed)
     distance_range_m: [0.05, 0.35]
-    shoulder_range_deg: [10.0, 120.0]     # authors' code; gives 25/15/8 grid points
+    # authors' code (tasks/grid_reach.py: BasicTask.genJointset); gives 25/15/8 grid points
+    shoulder_range_deg: [10.0, 120.0]
     elbow_range_deg: [20.0, 140.0]
     densities: {dense: 15.0, moderate: 20.0, sparse: 25.0}   # joint-grid step dtheta (deg)
     catch_fraction: 0.1

@@ -24,14 +24,28 @@ LONGER = ("--config", (f"pretrain={{training: {{checkpoint_every: 2, tasks: {{gr
                        f"{{n_batches: {N_BATCHES}, batch_size: 8}}}}}}}}"))
 
 
+GROUPS = "results/p1_pretrain/models/groups"
+
+
 def _resume_batch(workdir) -> int:
-    """The batch of the running checkpoint of SR Dense, 0 while there is none to read."""
-    for path in (workdir / "results/p1_pretrain/models/resume").glob("sr_dense-*.pt"):
+    """The batch of the running checkpoint of SR Dense's training group, 0 while there is none
+    to read."""
+    for path in (workdir / GROUPS / "resume").glob("*.pt"):
         try:
-            return int(torch.load(path, weights_only=True)["batch"])
+            members = torch.load(path, weights_only=True)["members"]
         except (OSError, RuntimeError, EOFError):  # replaced while we read it
-            pass
+            continue
+        if "sr_dense" in members:
+            return int(members["sr_dense"]["batch"])
     return 0
+
+
+def _group_log(workdir):
+    """The log of the training group that holds SR Dense."""
+    logs = [p for p in (workdir / "results/logs/train_group").glob("*.log")
+            if "sr_dense" in p.read_text()]
+    assert len(logs) == 1, logs
+    return logs[0]
 
 
 def _start(repo, workdir, *args) -> subprocess.Popen:
@@ -67,7 +81,7 @@ def test_a_killed_training_resumes_from_its_checkpoint_and_ends_as_an_uninterrup
     snakemake(repo_copy, killed, MODEL, "--rerun-incomplete", *LONGER)
     snakemake(repo_copy, whole, MODEL, *LONGER)
 
-    log = (killed / "results/logs/train_model/sr_dense.log").read_text()
+    log = _group_log(killed).read_text()
     resumed = int(log.split("resumed from ", 1)[1].split(" at batch ", 1)[1].split()[0])
     assert 2 <= resumed < N_BATCHES
     resumed_state, whole_state = _state(killed / MODEL), _state(whole / MODEL)
@@ -80,8 +94,8 @@ def test_a_killed_training_resumes_from_its_checkpoint_and_ends_as_an_uninterrup
         assert content_equal(a.load().drop_vars("wall_s"), b.load().drop_vars("wall_s"))
 
 
-def test_a_second_clone_takes_the_trained_model_from_the_cache(repo_copy, tmp_path,
-                                                               monkeypatch):
+def test_a_second_clone_takes_the_trained_models_from_the_cache(repo_copy, tmp_path,
+                                                                monkeypatch):
     cache = tmp_path / "cache"
     cache.mkdir()
     monkeypatch.setenv("SNAKEMAKE_OUTPUT_CACHE", str(cache))
@@ -91,9 +105,16 @@ def test_a_second_clone_takes_the_trained_model_from_the_cache(repo_copy, tmp_pa
 
     taken = snakemake(repo_copy, second, MODEL, "--cache")
     assert "from cache" in taken.stdout + taken.stderr
-    # it did not train: Snakemake leaves the job's log empty
-    assert (second / "results/logs/train_model/sr_dense.log").read_text() == ""
-    for path in (MODEL, CURVES):  # both clones read the one file the first run stored
-        assert (second / path).is_symlink() and (first / path).is_symlink()
-        assert (second / path).resolve() == (first / path).resolve()
-        assert (second / path).resolve().parent == cache.resolve()
+    # it did not train: Snakemake leaves the training job's log empty
+    group, = (first / GROUPS).glob("*.pt")
+    name = group.relative_to(first)
+    assert (second / "results/logs/train_group" / f"{group.stem}.log").read_text() == ""
+    # both clones read the one group file the first run stored
+    assert (second / name).is_symlink() and (first / name).is_symlink()
+    assert (second / name).resolve() == (first / name).resolve()
+    assert (second / name).resolve().parent == cache.resolve()
+    for path in (MODEL, CURVES):  # and unpack the same model from it
+        assert _state(second / MODEL)["batch"] == _state(first / MODEL)["batch"]
+        assert (second / path).is_file()
+    assert all(torch.equal(t, _state(first / MODEL)["model"][k])
+               for k, t in _state(second / MODEL)["model"].items())

@@ -48,7 +48,7 @@ def test_every_rule_with_resources_exists(monkeypatch):
     assert profile["executor"] == "slurm"
     unknown = set(profile["set-resources"]) - _rules()
     assert not unknown, f"{PROFILE}: set-resources names no rule: {sorted(unknown)}"
-    assert "train_model" in profile["set-resources"]
+    assert "train_group" in profile["set-resources"]
 
 
 def test_site_settings_come_from_the_environment(monkeypatch):
@@ -62,19 +62,19 @@ def test_site_settings_come_from_the_environment(monkeypatch):
     site = _render(monkeypatch, PARTITION="all", ACCOUNT="lab", GPUS="1", GPU_PARTITION="gpu")
     assert ast.literal_eval(site["default-resources"]["slurm_partition"]) == "all"
     assert ast.literal_eval(site["default-resources"]["slurm_account"]) == "lab"
-    training = site["set-resources"]["train_model"]
+    training = site["set-resources"]["train_group"]
     assert training["gpu"] == 1 and ast.literal_eval(training["slurm_partition"]) == "gpu"
     # the rules that run a model on `device` ask for GPUs, and only they: a job with
     # device cuda on a node without one stops with a config error
     device_rules = _device_rules()
-    assert {"train_model", "evaluate_behaviour", "simulate_activity"} <= device_rules
+    assert {"train_group", "evaluate_behaviour", "simulate_activity"} <= device_rules
     asking = {rule for rule, res in site["set-resources"].items() if "gpu" in res}
     assert asking == device_rules
     assert all(ast.literal_eval(site["set-resources"][rule]["slurm_partition"]) == "gpu"
                for rule in device_rules)
 
 
-@pytest.mark.parametrize("rule", ["compare_model_monkey", "train_prior_policies", "train_model"])
+@pytest.mark.parametrize("rule", ["compare_model_monkey", "train_prior_policies", "train_group"])
 def test_resources_are_positive_whole_numbers(monkeypatch, rule):
     res = _render(monkeypatch)["set-resources"][rule]
     assert isinstance(res["mem_mb"], int) and res["mem_mb"] > 0

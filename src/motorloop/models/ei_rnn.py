@@ -11,7 +11,8 @@ published code). The first ``round(frac_exc * N)`` units are excitatory: their c
 The readout from excitatory units is structural (the inhibitory columns are never used). The sign
 constraints are a projection (:meth:`EIRNN.project_`) that the trainer applies after every
 optimiser step, as the paper describes; ``enforce_dale=False`` applies it at initialisation only,
-which is what the authors' code does.
+which is what the authors' code does (RevuBu/Pretrained_RNN ``model/rnn.py``:
+``RNNCell.__init__`` calls ``connectivity_constraints`` once; no training loop calls it again).
 """
 
 from __future__ import annotations
@@ -46,7 +47,8 @@ class EIRNN(nn.Module):
     sigma_rec : float
         Recurrent noise sd during training (0.15); rollouts pass ``noise=False`` at test.
     noise_scaling : {"song", "authors"}
-        ``sqrt(2 / alpha)`` (paper, Song et al. 2016) or ``sqrt(2 * alpha)`` (authors' code).
+        ``sqrt(2 / alpha)`` (paper, Song et al. 2016) or ``sqrt(2 * alpha)`` (authors' code,
+        ``model/rnn.py: RNNCell.forward``).
     spectral_radius : float
         Radius the initial W_rec is rescaled to (1.5).
     init_std : float or None

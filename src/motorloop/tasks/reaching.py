@@ -90,7 +90,8 @@ def joint_grid(dtheta_deg: float, shoulder_range_deg=(10.0, 120.0), elbow_range_
     """Joint-space grid points inside the workspace (P1 §2.2.2).
 
     Angles ``lo + i * dtheta`` up to ``hi`` (inclusive) for each joint; a point is kept when its
-    fingertip lies in the workspace box. With the default ranges (those of the authors' code)
+    fingertip lies in the workspace box. With the default ranges (those of the authors' code,
+    RevuBu/Pretrained_RNN ``tasks/grid_reach.py: BasicTask.genJointset``)
     dtheta = 15, 20, 25 deg gives 25, 15 and 8 points; the ranges written in the paper
     (0-140 and 0-160 deg) give 26, 15 and 9.
 
@@ -108,7 +109,8 @@ def joint_grid(dtheta_deg: float, shoulder_range_deg=(10.0, 120.0), elbow_range_
         raise ValueError(f"dtheta_deg must be > 0, got {dtheta_deg}")
     s = np.arange(shoulder_range_deg[0], shoulder_range_deg[1] + 1e-9, dtheta_deg)
     e = np.arange(elbow_range_deg[0], elbow_range_deg[1] + 1e-9, dtheta_deg)
-    # elbow varies slowest, as in the authors' meshgrid, so the point order matches theirs
+    # elbow varies slowest, as in the authors' meshgrid (BasicTask.genJointset), so the point
+    # order matches theirs
     q = np.deg2rad(np.stack(np.meshgrid(s, e), axis=-1).reshape(-1, 2))
     xy = forward_kinematics(q, geometry)
     keep = in_workspace(xy, workspace)
@@ -352,7 +354,8 @@ def center_out_conditions(centres_joint_deg=((38.0, 113.3),), radii=(0.12,), n_d
     """Centre-out reaches: ``n_directions`` targets (45 deg apart for 8) on circles of ``radii``.
 
     CO Single is one centre and one radius; CO Multi 4 centres x 3 radii (P1 §2.2.3). The defaults
-    (centre at shoulder 38 deg, elbow 113.3 deg; 0.12 m; 0.4 s reaches) are the authors' code's.
+    (centre at shoulder 38 deg, elbow 113.3 deg; 0.12 m; 0.4 s reaches) are the authors' code's
+    (RevuBu/Pretrained_RNN ``tasks/grid_reach.py: CenterOutTask.genReach``).
     A ``ValueError`` names the first target outside the workspace or the arm's reach.
     """
     rows = []

@@ -1,7 +1,8 @@
 """Test rollouts of a trained controller (noise 0): behaviour metrics and recorded activity.
 
 :func:`behaviour` scores reaches against their minimum-jerk references: the endpoint error (mean
-distance to the final target during the hold after the last reach, as in the authors' code) and the
+distance to the final target during the hold after the last reach, as in the authors' code,
+RevuBu/Pretrained_RNN ``training/utils.py: compute_epe``) and the
 correlation of the hand path and velocity with the reference over each trial.
 
 :func:`activity` records the RNN states around movement onset on the time grid of the monkey CO
@@ -59,7 +60,8 @@ def path_correlation(actual: np.ndarray, reference: np.ndarray, mask: np.ndarray
 
 
 def pooled_correlation(actual: np.ndarray, reference: np.ndarray, mask: np.ndarray) -> float:
-    """The authors' measure: Pearson r per coordinate over all trials' samples pooled, averaged."""
+    """The authors' measure (RevuBu/Pretrained_RNN ``training/utils.py: evalPrediction``,
+    ``measure="CC"``): Pearson r per coordinate over all trials' samples pooled, averaged."""
     sel = mask.astype(bool)
     rs = [np.corrcoef(actual[..., c][sel], reference[..., c][sel])[0, 1] for c in range(2)]
     return float(np.mean(rs))

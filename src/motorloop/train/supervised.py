@@ -1,16 +1,17 @@
 """Supervised training of P1 (§2.2.4, Table 2): the composite loss, pretraining and fine-tuning.
 
 The loss is a weighted sum of per-window means (each term is averaged over its own window within
-each trial, then over trials, as in the authors' code; the weights of Table 2 were set for that):
+each trial, then over trials, as in the authors' code, RevuBu/Pretrained_RNN
+``training/utils.py: cal_loss``; the weights of Table 2 were set for that):
 
 - position: mean |x - goal| (L1 per coordinate) over the hold after each reach ("after_movement",
-  authors' code) or from GO on ("after_go", the paper's wording);
+  ``cal_loss``) or from GO on ("after_go", the paper's wording);
 - hold: mean |x - start| (L1) before GO;
 - trajectory, velocity: mean squared error against the minimum-jerk position and velocity during
   the reaches;
 - jerk: mean squared second difference of the velocity per step during the reaches;
 - muscle: mean of f^2 + (df)^2 with f the force over the maximal isometric force ("l2", the
-  paper's wording), or the mean force in newtons ("l1_newton", authors' code).
+  paper's wording), or the mean force in newtons ("l1_newton", ``cal_loss``).
 
 :func:`train_group` trains K models of one architecture together
 (:class:`~motorloop.models.controller.StackedControllers`): one rollout, one backward pass, one
@@ -180,7 +181,8 @@ class TrainOptions:
 
     ``trainable``: "all" (pretraining, CO/DR from scratch) or "task_net" (fine-tuning: RNN and
     readout frozen, Table 2); a tuple of parameter-name prefixes picks any other subset
-    (e.g. ``("task_net", "rnn.w_in")`` = the authors' code, which also trains the input layer).
+    (e.g. ``("task_net", "rnn.w_in")`` = the authors' code, ``training/train_rtt.py`` and
+    ``train_dr.py``, which also train the input layer).
     """
 
     n_batches: int

@@ -12,7 +12,7 @@
 #                                  runs `sacct ... | tail -1` without a shell, which fails, so it
 #                                  submits without an account; set this where the site requires one)
 #   MOTORLOOP_SLURM_GPUS           GPUs per job of the P1 rules that run a model on the config's
-#                                  `device` (train_model, evaluate_behaviour, simulate_activity);
+#                                  `device` (train_group, evaluate_behaviour, simulate_activity);
 #                                  default 0, so the tiny and default scales queue on CPU nodes.
 #                                  Set it to 1 with profiles/paper.yaml (`device: cuda`): a job
 #                                  with device cuda on a node without a GPU stops with an error
@@ -29,8 +29,8 @@
 # scale (profiles/paper.yaml); the default and tiny scales need far less. Override one value
 # for one run with e.g. `--set-resources compare_session_pairs:runtime=600` (note: a
 # --set-resources on the command line replaces this file's whole set-resources block).
-# The rule's own `resources:` (train_model: mem_mb=2000, sized for the default scale) give way
-# to the values here. A rule named here that the workflow does not have is ignored by Snakemake
+# The rule's own `resources:` (train_group: 1000 MB + 500 MB per stacked model, sized for the
+# default scale) give way to the values here. A rule named here that the workflow does not have is ignored by Snakemake
 # without a message (checked with Snakemake 9.27.1): keep the names in step with the rules.
 #
 # Job status: the plugin asks `sacct` by default, which needs Slurm accounting (slurmdbd). On a
@@ -45,10 +45,11 @@ __definitions__:
   - account = os.environ.get("MOTORLOOP_SLURM_ACCOUNT", "")
   - gpus = int(os.environ.get("MOTORLOOP_SLURM_GPUS", "0"))
   - gpu_partition = os.environ.get("MOTORLOOP_SLURM_GPU_PARTITION", partition)
-  # P1 training: one rule trains every model (pretraining, fine-tuning, scratch baselines).
-  - p1_training = ["train_model"]
+  # P1 training: one rule trains every group of models, stacked (pretraining, fine-tuning,
+  # scratch baselines); train_model only unpacks each model from its group's file.
+  - p1_training = ["train_group"]
   # The P1 rules that run a model on the config's `device` (the rules with a `device` param).
-  - p1_device = ["train_model", "evaluate_behaviour", "simulate_activity"]
+  - p1_device = ["train_group", "evaluate_behaviour", "simulate_activity"]
 
 executor: slurm
 # Jobs in the queue at once; the cluster's scheduler decides how many run.
