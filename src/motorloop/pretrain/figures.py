@@ -372,7 +372,9 @@ def plot_fig7(data: xr.Dataset):
     _draw_cc_curves(axes[1, 0], data)
     auc = data["auc"].mean("session_index").values
     ax = axes[1, 1]
-    ax.bar(np.arange(auc.size), auc, color="0.5")
-    category_ticks(ax, np.arange(auc.size), data.model.values)
-    ax.set_ylabel("CC-AUC vs DR sessions (mean)")
+    # horizontal bars: one row per model, so that the long model names stay readable
+    rows = np.arange(auc.size)[::-1]
+    ax.barh(rows, auc, color="0.5")
+    ax.set_yticks(rows, [str(m) for m in data.model.values])
+    ax.set_xlabel("CC-AUC vs DR sessions (mean)")
     return fig
