@@ -262,14 +262,37 @@ pretrain:
       rtt: {n_batches: 1000, batch_size: 64}
       dr_single: {n_batches: 1000, batch_size: 64}
       dr_multi: {n_batches: 1000, batch_size: 64}
-  # Models that start from a committed checkpoint this workflow trained at a larger scale (see
-  # workflow/checkpoints/pretrain/README.md) and train `pretrained_batches` more.
-  # use_pretrained: false trains them here from scratch instead.
+  # Models that start from a committed checkpoint this workflow trained with these settings
+  # (every model of the stage; workflow/checkpoints/pretrain/README.md: command, time, sha256)
+  # and train `pretrained_batches` more. use_pretrained: false trains them here instead.
   use_pretrained: true
   pretrained:
     sr_dense: workflow/checkpoints/pretrain/sr_dense.pt
     sr_moderate: workflow/checkpoints/pretrain/sr_moderate.pt
     sr_sparse: workflow/checkpoints/pretrain/sr_sparse.pt
+    sr_dense_n50: workflow/checkpoints/pretrain/sr_dense_n50.pt
+    sr_dense_n200: workflow/checkpoints/pretrain/sr_dense_n200.pt
+    co_single: workflow/checkpoints/pretrain/co_single.pt
+    co_multi: workflow/checkpoints/pretrain/co_multi.pt
+    co_tuned: workflow/checkpoints/pretrain/co_tuned.pt
+    rtt_sr_dense_s0: workflow/checkpoints/pretrain/rtt_sr_dense_s0.pt
+    rtt_sr_moderate_s0: workflow/checkpoints/pretrain/rtt_sr_moderate_s0.pt
+    rtt_sr_sparse_s0: workflow/checkpoints/pretrain/rtt_sr_sparse_s0.pt
+    rtt_scratch_s0: workflow/checkpoints/pretrain/rtt_scratch_s0.pt
+    rtt_sr_dense_s1: workflow/checkpoints/pretrain/rtt_sr_dense_s1.pt
+    rtt_sr_moderate_s1: workflow/checkpoints/pretrain/rtt_sr_moderate_s1.pt
+    rtt_sr_sparse_s1: workflow/checkpoints/pretrain/rtt_sr_sparse_s1.pt
+    rtt_scratch_s1: workflow/checkpoints/pretrain/rtt_scratch_s1.pt
+    dr_single_sr_dense: workflow/checkpoints/pretrain/dr_single_sr_dense.pt
+    dr_single_sr_moderate: workflow/checkpoints/pretrain/dr_single_sr_moderate.pt
+    dr_single_sr_sparse: workflow/checkpoints/pretrain/dr_single_sr_sparse.pt
+    dr_single_scratch: workflow/checkpoints/pretrain/dr_single_scratch.pt
+    dr_multi_sr_dense: workflow/checkpoints/pretrain/dr_multi_sr_dense.pt
+    dr_multi_sr_moderate: workflow/checkpoints/pretrain/dr_multi_sr_moderate.pt
+    dr_multi_sr_sparse: workflow/checkpoints/pretrain/dr_multi_sr_sparse.pt
+    dr_multi_scratch: workflow/checkpoints/pretrain/dr_multi_scratch.pt
+    co_from_dr_single: workflow/checkpoints/pretrain/co_from_dr_single.pt
+    co_from_dr_multi: workflow/checkpoints/pretrain/co_from_dr_multi.pt
   pretrained_batches: 0
   sizes: [50, 100, 200]       # Fig. 5 model sizes
   n_seeds: 2                  # Table 4 (paper: 10)

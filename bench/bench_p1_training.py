@@ -6,7 +6,9 @@ one model, and its time per model against MotorNet's loop.
 
 The steps are those of ``train_group``: each model's noise drawn from its own generator, one
 rollout of the stack, the composite loss per model, per-model gradient clipping, Adam, Dale's
-projection. One model alone is the stack of one (what ``train`` runs).
+projection, with denormals flushed (:func:`~motorloop.train.supervised.flush_denormals`, as
+in training; for the reference loop too). One model alone is the stack of one (what ``train``
+runs).
 
 Prints ours, the reference and the ratio (reference / ours; > 1 means ours is faster), and
 
@@ -32,7 +34,7 @@ from motorloop.models.controller import (RolloutNoise, StackedControllers, build
                                          draw_noise)
 from motorloop.tasks.reaching import Timing, grid_conditions, make_batch
 from motorloop.train.supervised import (LossWeights, _clip_per_model, composite_loss,
-                                        stacked_batch_tensors)
+                                        flush_denormals, stacked_batch_tensors)
 
 BATCH, STEPS, HIDDEN = 64, 100, 100
 
@@ -112,8 +114,9 @@ def main():
                        n_steps=STEPS)
 
     k = args.models
-    ours, stacked, ref = timed([stacked_trainer(1, batch), stacked_trainer(k, batch),
-                                lambda: reference_step(env, policy, ref_opt)], args.repeats)
+    with flush_denormals():  # as train_group runs, for all three alike
+        ours, stacked, ref = timed([stacked_trainer(1, batch), stacked_trainer(k, batch),
+                                    lambda: reference_step(env, policy, ref_opt)], args.repeats)
     print(f"P1 training step, {BATCH} trials x {STEPS} steps, forward + backward + Adam, 1 thread: "
           f"ours (E/I RNN N={HIDDEN} + task net + composite loss) {ours:.3f} s, MotorNet PolicyGRU "
           f"(hidden {HIDDEN}) {ref:.3f} s, ratio {ref / ours:.2f}x")

@@ -53,8 +53,10 @@ def _same_value(x, y) -> bool:
 def _same_checkpoint(a: Path, b: Path) -> bool:
     x, y = torch.load(a, weights_only=True), torch.load(b, weights_only=True)
     for state in (x, y):
-        for name in TIMINGS:
-            state.get("curves", {}).pop(name, None)
+        # a model's checkpoint, or a training group's with one per model
+        for model in [state, *state.get("members", {}).values()]:
+            for name in TIMINGS:
+                model.get("curves", {}).pop(name, None)
     return _same_value(x, y)
 
 

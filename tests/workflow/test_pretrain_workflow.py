@@ -9,7 +9,7 @@ import torch
 import yaml
 
 from motorloop.io.artifacts import read_artifact
-from motorloop.pretrain.registry import model_specs, table3_models
+from motorloop.pretrain.registry import model_specs, table3_models, training_groups
 from tests.conftest import ROOT
 from tests.workflow.conftest import snakemake
 
@@ -105,7 +105,11 @@ def test_table4_and_the_family_dr_and_reverse_transfer_tables(tiny_run):
 
 def test_changing_the_rtt_task_retrains_only_the_rtt_models(repo_copy, tiny_run, p1_tiny):
     result = snakemake(repo_copy, tiny_run, "-n", "--config", "pretrain={tasks: {rtt: {speed_m_s: 0.3}}}")
-    touched = set(re.findall(r"wildcards: model=(\w+)", result.stdout))
     rtt = {name for name in model_specs(p1_tiny) if name.startswith("rtt_")}
-    assert touched == rtt
+    # a group trains as one job, and a group holds one task's models: the groups of the RTT
+    # models, and no other, train again
+    groups = {g for g, members in training_groups(p1_tiny).items() if rtt & set(members)}
+    assert all(set(training_groups(p1_tiny)[g]) <= rtt for g in groups)
+    assert set(re.findall(r"wildcards: group=(\w+)", result.stdout)) == groups
+    assert set(re.findall(r"wildcards: model=(\w+)", result.stdout)) == rtt
     assert re.search(rf"^train_model\s+{len(rtt)}$", result.stdout, re.M)

@@ -543,7 +543,7 @@ def test_the_run_summary_times_every_job_that_ran(tiny_run):
     cached = {name for name, body in re.findall(r"^rule (\w+):\n((?:[ \t].*\n|\n)*)", rules,
                                                  flags=re.MULTILINE)
               if re.search(r"^    cache:", body, flags=re.MULTILINE)}
-    assert {"train_model", "train_musim", "run_robot_adaptation"} <= cached
+    assert {"train_group", "train_musim", "run_robot_adaptation"} <= cached
     assert set(jobs.rule[jobs.timed_by == "log"]) == cached
     # the jobs timed from their logs have CPU time and memory too (a benchmark may have none:
     # Snakemake does not sample a job shorter than its interval)

@@ -419,12 +419,8 @@ properties:
       use_pretrained: {type: boolean, default: true, description: "start the models of `pretrained` from their checkpoints (false: train them here)"}
       pretrained:
         type: object
-        description: model name -> checkpoint it starts from (trained by this workflow at a larger scale)
+        description: "model name -> the checkpoint it starts from (config.yaml: every model, trained by this workflow with the default settings; workflow/checkpoints/pretrain/README.md)"
         additionalProperties: {type: string}
-        default:
-          sr_dense: workflow/checkpoints/pretrain/sr_dense.pt
-          sr_moderate: workflow/checkpoints/pretrain/sr_moderate.pt
-          sr_sparse: workflow/checkpoints/pretrain/sr_sparse.pt
       pretrained_batches: {type: integer, minimum: 0, default: 0, description: batches trained on top of a pretrained checkpoint}
       sizes: {type: array, items: {type: integer, minimum: 10}, minItems: 1, default: [50, 100, 200], description: model sizes of Fig 5}
       n_seeds: {type: integer, minimum: 2, default: 2, description: "fine-tuning seeds per RTT row (Table 4; paper 10)"}

@@ -224,9 +224,11 @@ def training_groups(p1: dict) -> dict[str, list[str]]:
     A group's models share what stacked training needs: the RNN size and task-net inputs, the
     trainable parameters, the number of batches and of trials per batch, whether they start
     from a committed checkpoint, and their depth below a pretrained parent (a parent trains in
-    an earlier group than its children). Groups hold at most
-    ``pretrain.training.max_group_size`` models; their names say what they train, e.g.
-    ``scratch_n100_4in_2000x64`` or ``tuned_n100_6in_1000x64``.
+    an earlier group than its children). They also share their task's column of Table 2
+    (``sr``, ``co``, ``rtt``, ``dr``), so that editing one task's settings retrains the groups
+    of that task only. Groups hold at most ``pretrain.training.max_group_size`` models; their
+    names say what they train, e.g. ``scratch_sr_n100_4in_2000x64`` or
+    ``tuned_dr_n100_6in_1000x64``.
 
     Parameters
     ----------
@@ -241,16 +243,17 @@ def training_groups(p1: dict) -> dict[str, list[str]]:
         block = p1["training"]["tasks"][spec.task]
         # "every condition once per batch" (batch_size null): trial counts differ per layout
         layout = None if block["batch_size"] is not None else (spec.task, spec.density)
-        key = (_depth(specs, name), spec.n_units, spec.n_task_inputs, spec.trainable,
-               int(block["n_batches"]), block["batch_size"], layout, name in committed)
+        key = (_depth(specs, name), spec.loss_key, spec.n_units, spec.n_task_inputs,
+               spec.trainable, int(block["n_batches"]), block["batch_size"], layout,
+               name in committed)
         keyed.setdefault(key, []).append(name)
     size = int(p1["training"]["max_group_size"])
     groups: dict[str, list[str]] = {}
     # parents first (a stable sort keeps the registry's order within a depth)
     for key, names in sorted(keyed.items(), key=lambda item: item[0][0]):
-        depth, n_units, n_in, trainable, n_batches, batch_size, layout, from_file = key
+        depth, loss_key, n_units, n_in, trainable, n_batches, batch_size, layout, from_file = key
         trials = batch_size if layout is None else "all-" + "-".join(filter(None, layout))
-        base = (f"{'scratch' if trainable == 'all' else 'tuned'}_n{n_units}_{n_in}in_"
+        base = (f"{'scratch' if trainable == 'all' else 'tuned'}_{loss_key}_n{n_units}_{n_in}in_"
                 f"{n_batches}x{trials}" + ("_committed" if from_file else "")
                 + (f"_d{depth}" if depth > 1 else ""))
         chunks = [names[i:i + size] for i in range(0, len(names), size)]
