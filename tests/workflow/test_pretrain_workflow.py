@@ -67,6 +67,12 @@ def test_table3_has_every_row_for_both_monkeys_with_raw_and_holm_p(tiny_run, p1_
     # each monkey's own cross-session baseline, so the monkey rows differ
     assert table[table.model == "monkey"]["mean"].nunique() == 2
     assert models.p_mc_se.gt(0).all() and {"near_alpha", "near_alpha_holm"} <= set(table)
+    # like with like: every model row trained for the tiny profile's one budget
+    grid = p1_tiny["training"]["tasks"]["grid"]
+    assert set(models.batches) == {grid["n_batches"]}
+    assert set(models.trials_per_batch) == {grid["batch_size"]}
+    assert models.endpoint_error_cm.gt(0).all()
+    assert table[table.model == "monkey"].batches.isna().all()
 
 
 def test_dsa_on_centre_out_has_every_model_type_and_every_pair(tiny_run):
@@ -89,6 +95,7 @@ def test_table4_and_the_family_dr_and_reverse_transfer_tables(tiny_run):
     assert best.delta == 0 and pd.isna(best.p_holm)
     others = table4[table4.row != best.row]
     assert (others.delta > 0).all() and others.p_holm.between(0, 1).all()
+    assert table4.batches.nunique() == 1 and table4.trials_per_batch.nunique() == 1
     families = pd.read_csv(tiny_run / P1 / "tables/families.csv")
     assert set(families.family) == {"SR", "CO", "DR"} and set(families.method) == {"dsa", "cca"}
     family_pairs = pd.read_csv(tiny_run / P1 / "tables/families_pairs.csv")
