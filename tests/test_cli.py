@@ -23,12 +23,12 @@ def _inspect(path, capsys):
 def test_a_p1_checkpoint_shows_its_batches_meta_curves_and_tensor_shapes(capsys):
     shown = _inspect(CHECKPOINTS / "pretrain/sr_dense.pt", capsys)
     assert shown["format"] == "motorloop-p1-checkpoint-1"
-    assert shown["counters"] == {"batch": 1800}  # the committed SR Dense (its README)
+    assert shown["counters"] == {"batch": 2000}  # the committed SR Dense (its README)
     assert shown["meta"]["name"] == "sr_dense" and shown["meta"]["model"]["n_units"] == 100
     model = shown["contents"]["model"]
     assert model["rnn.w_rec"] == "float32 [100, 100]"
     assert model["task_net.output.weight"] == "float32 [12, 64]"
-    assert shown["contents"]["curves"]["loss"]["length"] == 1800
+    assert shown["contents"]["curves"]["loss"]["length"] == 2000
     # 10 model tensors, and Adam's step, exp_avg and exp_avg_sq for each of its 9 parameters
     assert shown["tensors"]["count"] == 10 + 9 * 3
     assert len(shown["content_sha256"]) == 64

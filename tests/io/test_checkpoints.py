@@ -4,9 +4,11 @@ from collections import OrderedDict
 
 import pytest
 import torch
+import yaml
 
 from motorloop.io.checkpoints import STATE_DICT, load_checkpoint, save_checkpoint
 from motorloop.models.controller import build_controller
+from motorloop.pretrain.registry import model_specs
 from motorloop.train import sac, supervised
 from tests.conftest import ROOT
 
@@ -149,7 +151,10 @@ def test_every_committed_checkpoint_is_of_a_known_folder():
 def test_the_committed_pretrain_checkpoints_load_with_the_supervised_loader(path):
     raw = torch.load(path, map_location="cpu", weights_only=True)
     model = raw["meta"]["model"]
-    controller = build_controller(n_units=model["n_units"], task_hidden=model["task_hidden"],
+    spec = model_specs(yaml.safe_load((ROOT / "config.yaml").read_text())["pretrain"])[
+        raw["meta"]["name"]]  # its size and task-net inputs
+    controller = build_controller(n_units=spec.n_units, n_task_inputs=spec.n_task_inputs,
+                                  task_hidden=model["task_hidden"],
                                   task_outputs=model["task_outputs"])
     state = supervised.load_checkpoint(path, controller)  # checks every shape
     assert state["format"] == supervised.CHECKPOINT_FORMAT
