@@ -33,7 +33,7 @@ from motornet.policy import PolicyGRU
 from motorloop.models.controller import (RolloutNoise, StackedControllers, build_controller,
                                          draw_noise)
 from motorloop.tasks.reaching import Timing, grid_conditions, make_batch
-from motorloop.train.supervised import (LossWeights, _clip_per_model, composite_loss,
+from motorloop.train.supervised import (LossWeights, clip_per_model, composite_loss,
                                         flush_denormals, stacked_batch_tensors)
 
 BATCH, STEPS, HIDDEN = 64, 100, 100
@@ -73,7 +73,7 @@ def stacked_trainer(n_models, batch):
         loss, _ = composite_loss(out, refs, [LossWeights()] * n_models)
         optimizer.zero_grad()
         loss.sum().backward()
-        _clip_per_model(params, 1.0)
+        clip_per_model(params, 1.0)
         optimizer.step()
         stack.project_()
     return step

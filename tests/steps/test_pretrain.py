@@ -162,7 +162,8 @@ def _training_files(tmp_path, models, batches=4, trials=8):
     for model in models:
         path = tmp_path / f"{model}_curves.nc"
         write_artifact(curves_dataset({"loss": [1.0] * batches, "n_trials": [trials] * batches,
-                                       "wall_s": list(range(batches))}), path, provenance("test"))
+                                       "wall_s": list(range(batches))}, {"model": model}),
+                       path, provenance("test"))
         curves.append(str(path))
         ds = xr.Dataset({"endpoint_error": ("condition", [0.01, 0.02, 0.03, 0.5]),
                          "test_set": ("condition", ["own", "own", "own", "other"])})

@@ -11,7 +11,7 @@ from motorloop.train.supervised import (
     LossWeights,
     Member,
     TrainOptions,
-    _clip_per_model,
+    clip_per_model,
     batch_tensors,
     composite_loss,
     load_checkpoint,
@@ -225,7 +225,7 @@ def test_per_model_clipping_equals_torchs_clip_grad_norm():
     params = [torch.zeros_like(g, requires_grad=True) for g in grads]
     for p, g in zip(params, grads):
         p.grad = g.clone()
-    norms = _clip_per_model(params, 1.0)
+    norms = clip_per_model(params, 1.0)
     for k in range(3):
         own = [torch.zeros_like(g[k], requires_grad=True) for g in grads]
         for p, g in zip(own, grads):

@@ -215,7 +215,8 @@ def compare_model_monkey(inputs, outputs, params):
 
 def _training(inputs):
     """The training curves and the behaviour of a table's models, by model name."""
-    curves = {Path(p).name.removesuffix("_curves.nc"): read_artifact(p) for p in inputs.curves}
+    curves = {ds.attrs["model"]: ds
+              for ds in (read_artifact(p, attrs=("model",)) for p in inputs.curves)}
     return curves, {ds.attrs["model"]: ds for ds in map(_behaviour, inputs.behaviour)}
 
 

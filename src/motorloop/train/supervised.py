@@ -365,7 +365,7 @@ def _model_optimizer_state(state: dict, k: int) -> dict:
             "param_groups": [dict(g) for g in state["param_groups"]]}
 
 
-def _clip_per_model(params: list[torch.Tensor], max_norm: float) -> torch.Tensor:
+def clip_per_model(params: list[torch.Tensor], max_norm: float) -> torch.Tensor:
     """Clip each model's gradient (its slice of every stacked weight) to norm ``max_norm``,
     as ``torch.nn.utils.clip_grad_norm_`` clips one model's; return the norms before."""
     n_models = params[0].shape[0]
@@ -524,7 +524,7 @@ def train_group(members: Sequence[Member], options: TrainOptions,
                                           weights, loss_options)
             optimizer.zero_grad(set_to_none=True)
             total.sum().backward()
-            grad_norm = _clip_per_model(params, options.grad_clip)
+            grad_norm = clip_per_model(params, options.grad_clip)
             optimizer.step()
             stack.project_()
             elapsed += time.perf_counter() - t0
