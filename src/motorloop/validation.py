@@ -20,8 +20,11 @@ NEURAL_DIMS = ("condition", "time", "unit")
 DEFAULT_TIME_UNITS = "bin"
 
 
-def as_neural_data(data: xr.DataArray | np.ndarray, name: str) -> xr.DataArray:
-    """Return ``data`` as a finite float64 DataArray with dims ``("condition", "time", "unit")``.
+def neural_values(data: xr.DataArray | np.ndarray, name: str) -> np.ndarray:
+    """Return ``data``'s values as a checked, finite float64 ``(condition, time, unit)`` array.
+
+    The checks of :func:`as_neural_data` without building a DataArray, for analyses that need
+    only the numbers (building one costs milliseconds, more than a small CCA).
 
     Parameters
     ----------
@@ -33,16 +36,15 @@ def as_neural_data(data: xr.DataArray | np.ndarray, name: str) -> xr.DataArray:
 
     Returns
     -------
-    xarray.DataArray
-        Float64 data in the canonical dim order with ``condition``, ``time`` and ``unit``
-        coordinates (defaults: integer labels and ``time`` in bins, ``attrs["units"] == "bin"``).
+    numpy.ndarray
+        Float64 values in the canonical dim order.
     """
     if isinstance(data, xr.DataArray):
         if set(data.dims) != set(NEURAL_DIMS) or data.ndim != 3:
             raise ValueError(
                 f"{name}: expected a DataArray with dims {NEURAL_DIMS}, got dims {data.dims}"
             )
-        array = data.transpose(*NEURAL_DIMS)
+        values = data.transpose(*NEURAL_DIMS).values
     else:
         values = np.asarray(data)
         if values.ndim != 3:
@@ -50,12 +52,36 @@ def as_neural_data(data: xr.DataArray | np.ndarray, name: str) -> xr.DataArray:
                 f"{name}: expected a 3-D array shaped (condition, time, unit), "
                 f"got shape {values.shape}"
             )
+    _check_numeric(values, name)
+    if 0 in values.shape:
+        raise ValueError(f"{name}: expected non-empty data, got shape "
+                         f"{dict(zip(NEURAL_DIMS, values.shape))}")
+    values = values.astype(np.float64, copy=False)
+    check_finite(values, name)
+    return values
+
+
+def as_neural_data(data: xr.DataArray | np.ndarray, name: str) -> xr.DataArray:
+    """Return ``data`` as a finite float64 DataArray with dims ``("condition", "time", "unit")``.
+
+    Parameters
+    ----------
+    data : xarray.DataArray or numpy.ndarray
+        Neural data, as :func:`neural_values` accepts it.
+    name : str
+        Argument name used in error messages.
+
+    Returns
+    -------
+    xarray.DataArray
+        Float64 data in the canonical dim order with ``condition``, ``time`` and ``unit``
+        coordinates (defaults: integer labels and ``time`` in bins, ``attrs["units"] == "bin"``).
+    """
+    values = neural_values(data, name)
+    if isinstance(data, xr.DataArray):
+        array = data.transpose(*NEURAL_DIMS).copy(data=values)
+    else:
         array = xr.DataArray(values, dims=NEURAL_DIMS)
-    _check_numeric(array.values, name)
-    if 0 in array.shape:
-        raise ValueError(f"{name}: expected non-empty data, got shape {dict(array.sizes)}")
-    array = array.astype(np.float64)
-    check_finite(array.values, name)
     return _with_default_coords(array)
 
 
@@ -237,17 +263,21 @@ def check_at_least(count: int, minimum: int, what: str, name: str) -> None:
         raise ValueError(f"{name}: expected at least {minimum} {what}, got {count}")
 
 
-def check_same_samples(a: xr.DataArray, b: xr.DataArray, name_a: str, name_b: str) -> None:
+def check_same_samples(a: xr.DataArray | np.ndarray, b: xr.DataArray | np.ndarray,
+                       name_a: str, name_b: str) -> None:
     """Raise ``ValueError`` unless ``a`` and ``b`` have equal condition and time sizes.
 
     Conditions and times are paired by position, so recorded and model data may carry different
     labels (a model's time axis often starts at 0 where a recording is aligned to an event).
+    Plain arrays are read as ``(condition, time, unit)``.
     """
+    sizes_a, sizes_b = (x.sizes if isinstance(x, xr.DataArray) else dict(zip(NEURAL_DIMS, x.shape))
+                        for x in (a, b))
     for dim in ("condition", "time"):
-        if a.sizes[dim] != b.sizes[dim]:
+        if sizes_a[dim] != sizes_b[dim]:
             raise ValueError(
                 f"{name_b}: expected as many {dim} entries as {name_a} "
-                f"({a.sizes[dim]}), got {b.sizes[dim]}"
+                f"({sizes_a[dim]}), got {sizes_b[dim]}"
             )
 
 

@@ -236,3 +236,36 @@ def test_alignment_rejects_latent_dynamics_of_lower_dimension_than_m():
     a, b = _latent_datasets(n_latent=6)
     with pytest.raises(ValueError, match=r"a: expected activity spanning at least 10 dimensions"):
         cca_alignment(a, b, n_components=10)
+
+
+def _exact_alignment(a, b, m):
+    """The MATLAB-exact path: PCA by the full SVD (scikit-learn), then canoncorr of the scores."""
+    from motorloop.analysis.pca import fit_pca
+
+    fits = [fit_pca(x.reshape(-1, x.shape[-1]), m) for x in (a, b)]
+    return canoncorr(fits[0].scores, fits[1].scores).r, fits
+
+
+@pytest.mark.parametrize("units", [(30, 25), (400, 350)], ids=["units<samples", "units>samples"])
+def test_alignment_equals_canoncorr_of_full_svd_pca(units):
+    # units > samples (6 x 50 = 300) takes the samples x samples Gram matrix
+    a, b = _latent_datasets(n_latent=12, units=units, noise=0.3, seed=3)
+    result = cca_alignment(a, b, n_components=10)
+    expected, fits = _exact_alignment(a, b, 10)
+    np.testing.assert_allclose(result["canonical_correlation"].values, expected, atol=1e-10)
+    np.testing.assert_allclose(result["explained_variance_ratio_a"].values,
+                               fits[0].explained_variance_ratio, rtol=1e-10)
+    np.testing.assert_allclose(result["explained_variance_ratio_b"].values,
+                               fits[1].explained_variance_ratio, rtol=1e-10)
+
+
+def test_alignment_with_a_faint_mth_component_equals_the_exact_path():
+    # the 10th latent carries 1e-12 of the first's variance, the 11th 1e-14: the Gram matrix's
+    # rounding (1e-16 of the first) would mix them, so the basis comes from the SVD
+    rng = np.random.default_rng(4)
+    latent = rng.normal(size=(6, 50, 11)) * np.r_[np.ones(9), 1e-6, 1e-7]
+    a = latent @ rng.normal(size=(11, 20))
+    b = latent @ rng.normal(size=(11, 15)) + 1e-3 * rng.normal(size=(6, 50, 15))
+    expected, _ = _exact_alignment(a, b, 10)
+    np.testing.assert_allclose(cca_alignment(a, b)["canonical_correlation"].values, expected,
+                               atol=1e-10)

@@ -3,6 +3,12 @@
 Each dataset is reduced to its top ``m`` principal components (its latent dynamics, samples =
 condition x time); canonical correlations between the two latent dynamics are computed exactly
 as MATLAB's ``canoncorr`` (centre, pivoted QR of each, SVD of ``Q1^T Q2``).
+
+Canonical correlations depend only on the span of each dataset's latents, so
+:func:`cca_alignment` needs an orthonormal basis of the top-``m`` PC scores and not the scores
+themselves: it takes it from the eigenvectors of the smaller Gram matrix (units x units for a
+recording), about ten times cheaper than the SVD of the data (``bench/bench_cca.py``), and
+falls back to the SVD where the Gram matrix's rounding could blur the m-th component.
 """
 
 from __future__ import annotations
@@ -21,8 +27,8 @@ from motorloop.validation import (
     check_rank,
     check_same_samples,
     labels_from_one,
+    neural_values,
     r2_per_column,
-    stack_samples,
 )
 from motorloop.analysis.pca import PCAFit, fit_pca
 
@@ -136,17 +142,19 @@ def cca_alignment(
         ``canonical_correlation`` (cc = 1..m); ``auc``: its :func:`cc_auc`;
         ``explained_variance_ratio_a`` and ``_b`` (pc): variance the latents keep.
     """
-    latents = _latent_pair(a, b, n_components)
-    result = canoncorr(latents.a.scores, latents.b.scores)
+    matrix_a, matrix_b = _checked_pair(a, b, n_components, exact_rank=False)
+    basis_a, ratio_a = _latent_basis(matrix_a, n_components, "a")
+    basis_b, ratio_b = _latent_basis(matrix_b, n_components, "b")
+    r = np.clip(np.linalg.svd(basis_a.T @ basis_b, compute_uv=False), 0.0, 1.0)
     labels = labels_from_one(n_components)
     return xr.Dataset(
         {
             "canonical_correlation": (
-                "cc", result.r, {"description": "canonical correlations of the latent dynamics"}
+                "cc", r, {"description": "canonical correlations of the latent dynamics"}
             ),
-            "auc": ((), cc_auc(result.r), {"description": "trapezoid area under CC1..CCm"}),
-            "explained_variance_ratio_a": ("pc", latents.a.explained_variance_ratio),
-            "explained_variance_ratio_b": ("pc", latents.b.explained_variance_ratio),
+            "auc": ((), cc_auc(r), {"description": "trapezoid area under CC1..CCm"}),
+            "explained_variance_ratio_a": ("pc", ratio_a),
+            "explained_variance_ratio_b": ("pc", ratio_b),
         },
         coords={"cc": labels, "pc": labels},
         attrs={"analysis": "cca", "n_components": n_components},
@@ -221,6 +229,60 @@ def inverse_cca(
     )
 
 
+# Below this ratio of the m-th to the first Gram eigenvalue, the eigenvalue's rounding error
+# (about eps x the first) is no longer negligible against it: the rank and the basis are then
+# taken from the SVD of the data, as np.linalg.matrix_rank and PCA take them.
+_GRAM_RELATIVE_FLOOR = 1e-8
+
+
+def _latent_basis(matrix: np.ndarray, n_components: int,
+                  name: str) -> tuple[np.ndarray, np.ndarray]:
+    """An orthonormal basis of the top-``n_components`` PC scores of a samples x features
+    matrix, and the PCs' explained variance ratios (as :func:`~motorloop.analysis.pca.fit_pca`).
+
+    Raises ``ValueError`` naming ``name`` where the centred matrix has lower rank."""
+    centred = matrix - matrix.mean(axis=0)
+    n_samples, n_features = centred.shape
+    # the smaller Gram matrix: features x features (the scores are centred @ eigenvectors) or
+    # samples x samples (its eigenvectors are the normalised scores)
+    gram = centred.T @ centred if n_features <= n_samples else centred @ centred.T
+    size = gram.shape[0]
+    # only the top eigenpairs (LAPACK's MRRR driver), largest first
+    eigenvalues, eigenvectors = scipy.linalg.eigh(
+        gram, subset_by_index=[size - n_components, size - 1], driver="evr", check_finite=False)
+    eigenvalues, eigenvectors = eigenvalues[::-1], eigenvectors[:, ::-1]
+    total = float(np.trace(gram))
+    if eigenvalues[0] <= 0 or eigenvalues[n_components - 1] < (
+            _GRAM_RELATIVE_FLOOR * eigenvalues[0]):
+        check_rank(matrix, n_components, name)
+        left, singular, _ = np.linalg.svd(centred, full_matrices=False)
+        return left[:, :n_components], singular[:n_components] ** 2 / total
+    scores = centred @ eigenvectors if n_features <= n_samples else eigenvectors
+    # one QR of the thin score matrix makes the basis orthonormal to rounding, whichever side
+    basis, _ = np.linalg.qr(scores)
+    return basis, eigenvalues[:n_components] / total
+
+
+def _checked_pair(a, b, n_components: int,
+                  exact_rank: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Both datasets as samples x units matrices, checked for ``n_components`` latents each."""
+    values_a = neural_values(a, "a")
+    values_b = neural_values(b, "b")
+    check_same_samples(values_a, values_b, "a", "b")
+    n_components = check_integer(n_components, "n_components", 1)
+    n_samples = values_a.shape[0] * values_a.shape[1]
+    matrices = []
+    for name, values in (("a", values_a), ("b", values_b)):
+        check_at_least(values.shape[2], n_components,
+                       f"units for n_components = {n_components}", name)
+        check_at_least(n_samples, n_components + 1,
+                       f"samples (condition x time) for n_components = {n_components}", name)
+        matrices.append(values.reshape(n_samples, values.shape[2]))
+        if exact_rank:  # else _latent_basis checks the rank from its eigenvalues
+            check_rank(matrices[-1], n_components, name)
+    return matrices[0], matrices[1]
+
+
 class _Latents(NamedTuple):
     a: PCAFit
     b: PCAFit
@@ -229,18 +291,5 @@ class _Latents(NamedTuple):
 def _latent_pair(
     a: xr.DataArray | np.ndarray, b: xr.DataArray | np.ndarray, n_components: int
 ) -> _Latents:
-    activity_a = as_neural_data(a, "a")
-    activity_b = as_neural_data(b, "b")
-    check_same_samples(activity_a, activity_b, "a", "b")
-    n_components = check_integer(n_components, "n_components", 1)
-    n_samples = activity_a.sizes["condition"] * activity_a.sizes["time"]
-    for name, activity in (("a", activity_a), ("b", activity_b)):
-        check_at_least(activity.sizes["unit"], n_components,
-                       f"units for n_components = {n_components}", name)
-        check_at_least(n_samples, n_components + 1,
-                       f"samples (condition x time) for n_components = {n_components}", name)
-        check_rank(stack_samples(activity), n_components, name)
-    return _Latents(
-        fit_pca(stack_samples(activity_a), n_components),
-        fit_pca(stack_samples(activity_b), n_components),
-    )
+    matrix_a, matrix_b = _checked_pair(a, b, n_components)
+    return _Latents(fit_pca(matrix_a, n_components), fit_pca(matrix_b, n_components))
