@@ -109,6 +109,7 @@ synth:
     lift_onset_s: [0.8, 1.2]
     lift_height_mm: 50.0
     no_lift_fraction: 0.01
+    state_model: null     # profiles/p3_recovery.yaml: states calibrated to the paper's Weibulls
 
 preprocess:
   # P1 §2.3.1. Rates are counts / bin width (Hz) before the sqrt; the soft-normalisation
@@ -538,6 +539,9 @@ dtdm:
   anderson_darling: {n_resamples: 999, n_repeats: 1000}   # permutations; bootstrap resamples
   weibull_gof: {n_mc_samples: 999}
   max_test_samples: 500   # distances per set entering the AD tests of distance distributions
+  # intervals of the statistics the paper reports (stats.csv ci_low, ci_high, within_ci):
+  # subjects resampled with replacement; not a paper setting (the paper gives no intervals)
+  bootstrap: {n_boot: 200, confidence_level: 0.95}
   cvar_alpha: 0.1         # lower tail of the reward = largest 10 % of distances
   seed: 0                 # seeds every resampling of the P3 stage
   betas_source: table     # table: data.betas (or the built-in table); nifti: the images below
@@ -556,22 +560,33 @@ dtdm:
     lift_threshold: 0.5     # lift bins: P(lift | bin) above this (paper: bins 15-16)
     n_features: 10          # treelet features K
     pca_fraction: 0.5       # Fig 2: PCs needed for this fraction of the variance
-    sensorimotor_structures:   # ROI labels are "<structure> L" and "<structure> R"
+    # ROI labels are "<structure> L" and "<structure> R": every Juelich-atlas sub-area of the
+    # paper's eight structures (AIPS, cerebellum, insula, 4a, 4p, parietal operculum, S1, SPL)
+    sensorimotor_structures:
       - GM Anterior intra-parietal sulcus hIP1
       - GM Anterior intra-parietal sulcus hIP2
+      - GM Anterior intra-parietal sulcus hIP3
       - GM Cerebellum
-      - GM Insula Ig1
       - GM Insula Id1
+      - GM Insula Ig1
+      - GM Insula Ig2
       - GM Primary motor cortex BA4a
       - GM Primary motor cortex BA4p
       - GM Secondary somatosensory cortex / Parietal operculum OP1
+      - GM Secondary somatosensory cortex / Parietal operculum OP2
+      - GM Secondary somatosensory cortex / Parietal operculum OP3
       - GM Secondary somatosensory cortex / Parietal operculum OP4
       - GM Primary somatosensory cortex BA1
       - GM Primary somatosensory cortex BA2
       - GM Primary somatosensory cortex BA3a
       - GM Primary somatosensory cortex BA3b
       - GM Superior parietal lobule 5Ci
+      - GM Superior parietal lobule 5L
+      - GM Superior parietal lobule 5M
       - GM Superior parietal lobule 7A
+      - GM Superior parietal lobule 7M
+      - GM Superior parietal lobule 7P
+      - GM Superior parietal lobule 7PC
   relations: {ransac_seed: 0, max_trials: 1000, residual_threshold: null}
   figures:
     fig6: {bins: [0, 15]}   # FIR bins of the Weibull panels
@@ -583,7 +598,9 @@ dtdm:
     cutoff_hz: 5.0    # Hz
   robot:
     # P3 §2.6, §3.4. Default profile: priors by behaviour cloning (SPEC decision) and fewer trials.
-    seed: 0
+    seed: 0                    # seeds the prior policies
+    adaptation_seeds: [0, 1, 2]   # one adaptation run per seed (parallel jobs); mean and CI over them
+    confidence_level: 0.95
     env:
       block_half_size_m: [0.12, 0.025, 0.025]   # elongated along x; fingers close along y
       block_mass_kg: 2.0                         # FetchPickAndPlace block

@@ -72,4 +72,8 @@ dtdm:
                  goal_selection_strategy: future, action_noise_std: 0.2,
                  net_arch: [256, 256, 256], distance_threshold_m: 0.05, roll_tolerance_deg: 5.0,
                  norm_episodes: 10}
-    adaptation: {n_warmup_trials: 30, n_pre_trials: 370, n_post_trials: 400}
+    adaptation_seeds: [0]        # the paper reports one run (Fig. 8)
+    mpc: {lift_weight: 0.0}      # the paper's cost: sum of |roll| over the horizon (§3.4)
+    # the paper's uniform replay over the whole buffer (§2.6), one optimiser throughout
+    adaptation: {n_warmup_trials: 30, n_pre_trials: 370, n_post_trials: 400, replay: all,
+                 reset_optimizer: false}

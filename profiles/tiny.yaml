@@ -60,6 +60,7 @@ dtdm:
   anderson_darling: {n_resamples: 99, n_repeats: 50}
   weibull_gof: {n_mc_samples: 99}
   max_test_samples: 200
+  bootstrap: {n_boot: 50}
   robot:
     priors: {n_demo_episodes: 20, bc_steps: 800, n_eval_episodes: 5}
     mpc: {n_candidates: 100}

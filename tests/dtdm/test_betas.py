@@ -157,6 +157,12 @@ def test_paper_design_selects_lift_bins_15_and_16():
                               b["lift_threshold"], b["pre_lift_bins"])
     assert bins["fir_bin"].values[bins["is_lift_bin"].values].tolist() == [15, 16]
     assert bins["fir_bin"].values[bins["is_pre_lift_bin"].values].tolist() == [0, 1]
+    np.testing.assert_allclose(bins["lift_margin"].values,
+                               bins["p_lift"].values - b["lift_threshold"])
+    assert bins.attrs["lift_threshold"] == b["lift_threshold"]
+    # the lift bins are the bins with a positive margin; bin 14 falls just short (issue 21)
+    assert (bins["lift_margin"].values > 0).tolist() == bins["is_lift_bin"].values.tolist()
+    assert -0.01 < float(bins["lift_margin"].sel(fir_bin=14)) < 0
 
 
 def test_pre_lift_bins_overlapping_the_lift_bins_are_a_config_error():
@@ -210,3 +216,20 @@ def test_mean_beta_deviation_averages_the_deviation_over_the_lift_bins():
     assert "time" not in out.dims
     assert out["t_bins"].sel(bin_set="lift").item() == "1 2"
     assert int(out["t_df"].sel(bin_set="lift")) == 3
+
+
+def test_the_sensorimotor_set_is_every_sub_area_of_the_papers_eight_structures():
+    from motorloop.synth.betas import (OTHER_STRUCTURES, SENSORIMOTOR_GROUPS,
+                                       SENSORIMOTOR_STRUCTURES, roi_names)
+
+    configured = CFG["betas"]["sensorimotor_structures"]
+    assert sorted(configured) == sorted(SENSORIMOTOR_STRUCTURES)
+    assert len(SENSORIMOTOR_GROUPS) == 8
+    for area in ("hIP3", "Ig2", "OP2", "OP3", "5L", "5M", "7M", "7P", "7PC"):
+        assert any(s.endswith(f" {area}") for s in configured), area
+    # no sub-area of a sensorimotor structure is filed under "other"
+    stems = ("Anterior intra-parietal sulcus", "Cerebellum", "Insula", "Primary motor cortex",
+             "Parietal operculum", "Primary somatosensory cortex", "Superior parietal lobule")
+    assert not [s for s in OTHER_STRUCTURES if any(stem in s for stem in stems)]
+    # the atlas: 62 structures, 124 left/right labels
+    assert len(roi_names(62)) == 124 and len(set(roi_names(62))) == 124

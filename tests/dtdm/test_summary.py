@@ -88,14 +88,17 @@ def _artifacts():
         attrs={"alpha": 0.1, "kl_direction": "KL(W_i || W_e)"})
     betas = xr.Dataset(
         {"is_lift_bin": ("fir_bin", [False, False, True, True]),
+         "p_lift": ("fir_bin", [0.0, 0.45, 0.6, 0.9]),
+         "lift_margin": ("fir_bin", [-0.5, -0.05, 0.1, 0.4]),
          "pooled_shape": (("distribution", "fir_bin"), [[9, 9, 1.0, 3.0], [9, 9, 2.0, 4.0]]),
          "pooled_scale": (("distribution", "fir_bin"), [[9, 9, 5.0, 7.0], [9, 9, 6.0, 8.0]]),
          "t_statistic": ("bin_set", [-1.5, -8.0]), "t_df": ("bin_set", [1, 1]),
          "t_p": ("bin_set", [0.2, 0.01]),
          "mean_beta_deviation": (("roi_set", "subject"), [[1.0, 2.0, 3.0], [0.5, 1.0, 1.5]])},
         coords={"distribution": ["ideal", "error"], "bin_set": ["pre_lift", "lift"],
-                "roi_set": ["global", "sensorimotor"], "subject": ["a", "b", "c"]},
-        attrs={"lift_bins": "2 3"})
+                "roi_set": ["global", "sensorimotor"], "subject": ["a", "b", "c"],
+                "fir_bin": [0, 1, 2, 3]},
+        attrs={"lift_bins": "2 3", "lift_threshold": 0.5})
     keys = ("slope", "intercept", "r2_all", "r2_inliers", "n_inliers", "slope_ols", "r2_ols")
     relations = xr.Dataset(
         {**{k: ("relation", [1.0, 2.0, 3.0]) for k in keys},
@@ -107,7 +110,7 @@ def _artifacts():
 
 def test_stats_table_has_every_result_with_the_paper_value_where_it_reports_one():
     table = stats_table(*_artifacts(), paper_values=read_paper_values())
-    assert table.sizes["row"] == 55
+    assert table.sizes["row"] == 55 + 4 * 3
     rows = {(r, q): (v, p) for r, q, v, p in zip(*(table[k].values for k in (
         "result", "quantity", "value", "paper_value")))}
     assert rows[("states_prepost_vs_rot", "A2")] == (90.0, pytest.approx(89.21431))
@@ -120,6 +123,11 @@ def test_stats_table_has_every_result_with_the_paper_value_where_it_reports_one(
     assert np.isnan(rows[("sensorimotor_vs_global", "slope")][1])
     assert int(np.isfinite(table["paper_value"].values).sum()) == 15
     assert table.attrs["lift_bins"] == "2 3" and table.attrs["alpha"] == 0.1
+    # every FIR bin's P(lift) and its margin to the threshold
+    assert rows[("fir_bin_1", "p_lift")][0] == 0.45
+    assert rows[("fir_bin_1", "lift_margin")][0] == pytest.approx(-0.05)
+    assert rows[("fir_bin_2", "is_lift_bin")][0] == 1.0
+    assert table.attrs["lift_threshold"] == 0.5
 
 
 def test_subjects_table_keeps_a_subject_without_errors_with_nan_errors():

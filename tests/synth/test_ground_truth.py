@@ -89,3 +89,32 @@ def test_spike_times_are_sorted_across_trial_boundaries(config):
     session = simulate_session("x", "co", "M", 30, 3, params, seed=11)
     for times in session.spike_times:
         assert np.all(np.diff(times) >= 0)
+
+
+def test_calibrated_states_have_distances_with_the_target_weibulls():
+    from motorloop.analysis.weibull import fit_weibull
+    from motorloop.synth.lift import calibrate_state_model
+
+    model = calibrate_state_model((1.062, 2.047), (1.504, 4.947), floor_deg=1.0, seed=0)
+    rng = np.random.default_rng(1)  # fresh draws: independent pairs, as many as in a pipeline run
+
+    def prepost(n):
+        return model.floor_deg + rng.gamma(model.prepost_shape, model.prepost_scale, n)
+
+    rot = model.floor_deg + rng.gamma(model.rot_shape, model.rot_scale, 50_000)
+    ideal = fit_weibull(np.abs(prepost(50_000) - prepost(50_000)))
+    error = fit_weibull(np.abs(prepost(50_000) - rot))
+    np.testing.assert_allclose([ideal.shape, ideal.scale], [1.062, 2.047], rtol=0.03)
+    np.testing.assert_allclose([error.shape, error.scale], [1.504, 4.947], rtol=0.03)
+    assert calibrate_state_model((1.062, 2.047), (1.504, 4.947), seed=0) == model  # seeded
+
+
+def test_the_measured_gain_makes_the_measured_state_the_drawn_one():
+    from motorloop.preprocess.kinematics import LiftCriteria, lift_state
+    from motorloop.synth.lift import lift_trace, measured_gain
+
+    params = {"trial_duration_s": 3.0, "rate_hz": 150.0, "lift_height_mm": 50.0}
+    for onset in (0.8, 1.07):
+        peak = 4.0 / measured_gain(onset, params)
+        _, h, r = lift_trace(peak, onset, 3.0, 150.0, 50.0, None, noise=False)
+        assert lift_state(h, r, LiftCriteria()).state_deg == pytest.approx(4.0, rel=1e-9)

@@ -4,11 +4,12 @@ import numpy as np
 import pytest
 import torch
 import xarray as xr
+from scipy import stats
 
 from motorloop.envs.lift import OBS_DIM, LiftEnv
-from motorloop.dtdm.adaptation import robot_table
+from motorloop.dtdm.adaptation import mean_ci, robot_summary, robot_table
 from motorloop.dtdm.robot_figures import fig8_data, plot_dtdm_fig8
-from motorloop.train.adaptation import run_adaptation
+from motorloop.train.adaptation import adapt_threshold, run_adaptation, trials_to_adapt
 from motorloop.train.prior_policy import GaussianPolicy
 
 SIZES = {"n_warmup_trials": 2, "n_pre_trials": 2, "n_post_trials": 2, "episode_steps": 6,
@@ -67,8 +68,13 @@ def test_bad_arguments_raise_value_error(env, priors):
         run_adaptation(env, priors[:1], **SIZES)
 
 
+@pytest.fixture(scope="module")
+def second(env, priors):
+    return run_adaptation(env, priors, seed=4, **SIZES)
+
+
 def test_fig8_data_averages_the_last_window_of_each_controller(result):
-    data = fig8_data(result)
+    data = fig8_data([result])
     assert data["controller"].values.tolist() == ["centred", "none", "mse", "dtdm"]
     switch = result.attrs["switch_trial"]
     expected = result["abs_roll_deg"].sel(arm="none").isel(trial=-1).values
@@ -76,15 +82,64 @@ def test_fig8_data_averages_the_last_window_of_each_controller(result):
     centred = result["abs_roll_deg"].isel(arm=0, trial=switch - 1).values
     np.testing.assert_array_equal(data["abs_roll_deg"].sel(controller="centred").values, centred)
     np.testing.assert_allclose(data["time"].values[0], 0.04)
+    assert np.isnan(data["abs_roll_ci_low"].values).all()  # one seed: no interval
 
 
-def test_plot_fig8_and_table_have_one_entry_per_arm(result):
-    fig = plot_dtdm_fig8(fig8_data(result))
+def test_fig8_data_is_the_mean_and_t_interval_over_seeds(result, second):
+    data = fig8_data([result, second], confidence_level=0.9)
+    both = np.stack([result["model_error"].values, second["model_error"].values])
+    np.testing.assert_allclose(data["model_error"].values, both.mean(0))
+    half = stats.t.ppf(0.95, 1) * both.std(0, ddof=1) / np.sqrt(2)
+    np.testing.assert_allclose(data["model_error_ci_high"].values, both.mean(0) + half)
+    np.testing.assert_allclose(data["model_error_ci_low"].values, both.mean(0) - half)
+    assert data.attrs["n_seeds"] == 2
+    with pytest.raises(ValueError, match="distinct"):
+        fig8_data([result, result])
+
+
+def test_plot_fig8_and_tables_have_one_entry_per_run_and_arm(result, second):
+    fig = plot_dtdm_fig8(fig8_data([result, second]))
     assert len(fig.axes) == 2
     priors = xr.Dataset({"success_rate": ("prior", [0.9, 0.8])},
                         coords={"prior": ["centred", "off_centre"]})
-    table = robot_table(result, priors)
-    assert table["arm"].tolist() == ["none", "mse", "dtdm"]
-    assert table["prior_success_off_centre"].tolist() == [0.8] * 3
-    assert {"error_pre", "error_post_last", "trials_to_adapt", "mean_abs_roll_post_deg",
-            "lift_rate_post", "seed"} <= set(table.columns)
+    table = robot_table([second, result], priors)
+    assert table["arm"].tolist() == ["none", "mse", "dtdm"] * 2
+    assert table["seed"].tolist() == [3, 3, 3, 4, 4, 4]
+    assert table["prior_success_off_centre"].tolist() == [0.8] * 6
+    assert {"error_pre", "adapt_threshold", "error_post_last", "trials_to_adapt", "adapted",
+            "mean_abs_roll_post_deg", "lift_rate_post"} <= set(table.columns)
+    assert (table["adapted"] == np.isfinite(table["trials_to_adapt"])).all()
+    summary = robot_summary(table)
+    assert summary["arm"].tolist() == ["none", "mse", "dtdm"]
+    assert (summary["n_runs"] == 2).all()
+    assert (summary["n_adapted"] + summary["n_not_adapted"] == 2).all()
+    dtdm = table[table.arm == "dtdm"]["mean_abs_roll_post_deg"]
+    row = summary.set_index("arm").loc["dtdm"]
+    assert row["mean_abs_roll_post_deg_mean"] == pytest.approx(dtdm.mean())
+    assert row["mean_abs_roll_post_deg_ci_high"] - row["mean_abs_roll_post_deg_mean"] == \
+        pytest.approx(stats.t.ppf(0.975, 1) * dtdm.std(ddof=1) / np.sqrt(2))
+
+
+def test_trials_to_adapt_uses_the_threshold_of_the_pre_switch_errors(result):
+    switch, window = result.attrs["switch_trial"], result.attrs["adapt_window"]
+    pre = result["model_error"].isel(arm=0, trial=slice(switch - SIZES["reference_trials"],
+                                                         switch)).values
+    assert float(result["adapt_threshold"]) == pytest.approx(
+        adapt_threshold(pre, window, result.attrs["adapt_tolerance"]))
+    for arm in result["arm"].values:
+        post = result["model_error"].sel(arm=arm).values[switch:]
+        expected = trials_to_adapt(post, float(result["adapt_threshold"]), window)
+        got = float(result["trials_to_adapt"].sel(arm=arm))
+        assert got == expected or (np.isnan(got) and np.isnan(expected))
+
+
+def test_mean_ci_leaves_out_nan_and_needs_two_values():
+    mean, low, high, n = mean_ci([1.0, np.nan, 3.0])
+    assert (mean, n) == (2.0, 2)
+    assert high - mean == pytest.approx(stats.t.ppf(0.975, 1) * np.sqrt(2) / np.sqrt(2))
+    assert mean - low == pytest.approx(high - mean)
+    mean, low, high, n = mean_ci([np.nan, 5.0])
+    assert (mean, n) == (5.0, 1) and np.isnan(low) and np.isnan(high)
+    assert np.isnan(mean_ci([np.nan])[0])
+    with pytest.raises(ValueError, match="confidence_level"):
+        mean_ci([1.0, 2.0], 1.5)

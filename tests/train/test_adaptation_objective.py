@@ -6,7 +6,8 @@ import torch
 from scipy import stats
 
 from motorloop.analysis.weibull import fit_weibull, weibull_kl
-from motorloop.train.adaptation import dtdm_objective, trials_to_adapt
+from motorloop.train.adaptation import (adapt_threshold, dtdm_objective, trials_to_adapt,
+                                        windowed_error)
 
 
 def _weibull_sample(shape, scale, n, seed):
@@ -68,7 +69,26 @@ def test_dtdm_objective_rejects_non_positive_distances():
 
 def test_trials_to_adapt_is_the_first_window_back_at_the_reference_level():
     errors = [5.0, 4.0, 2.0, 1.0, 50.0, 1.0, 1.0]
-    # Windows of 3: medians 4, 2, 2, 1, 1 -> first <= 1.1 * 1.0 at index 3; the one bad trial
+    # Windows of 3: medians 4, 2, 2, 1, 1 -> from index 3 on all <= 1.1; the one bad trial
     # (50) inside a window does not hide the recovery.
-    assert trials_to_adapt(errors, reference=1.0, window=3, tolerance=0.1) == 3.0
-    assert np.isnan(trials_to_adapt([5.0, 5.0, 5.0], reference=1.0, window=2, tolerance=0.1))
+    assert trials_to_adapt(errors, threshold=1.1, window=3) == 3.0
+    assert np.isnan(trials_to_adapt([5.0, 5.0, 5.0], threshold=1.1, window=2))
+
+
+def test_trials_to_adapt_needs_the_error_to_stay_below_the_threshold():
+    # windows of 1: below at 1, above again at 2, below from 3 on -> 3, not 1
+    assert trials_to_adapt([3.0, 1.0, 3.0, 1.0, 1.0], threshold=1.5, window=1) == 3.0
+    # below at first, above at the end: never adapted
+    assert np.isnan(trials_to_adapt([1.0, 1.0, 3.0], threshold=1.5, window=1))
+    assert trials_to_adapt([1.0, 1.0], threshold=1.5, window=1) == 0.0
+
+
+def test_the_threshold_is_the_largest_pre_switch_window_with_its_tolerance():
+    pre = [1.0, 3.0, 2.0, 1.0, 1.0]
+    # windows of 2 (medians of pairs): 2.0, 2.5, 1.5, 1.0 -> 2.5 x 1.2
+    assert adapt_threshold(pre, window=2, tolerance=0.2) == pytest.approx(3.0)
+    np.testing.assert_allclose(windowed_error(pre, 2), [2.0, 2.5, 1.5, 1.0])
+    with pytest.raises(ValueError, match="window"):
+        adapt_threshold([1.0], window=2, tolerance=0.1)
+    with pytest.raises(ValueError, match="tolerance"):
+        adapt_threshold(pre, window=2, tolerance=-0.1)

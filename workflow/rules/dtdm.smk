@@ -120,6 +120,7 @@ rule compare_state_distributions:
     params:
         histogram_bins=DTDM["state_histogram_bins"],
         anderson_darling=DTDM["anderson_darling"],
+        bootstrap=DTDM["bootstrap"],
         seed=DTDM["seed"],
         **DESIGN,
         code=code_version("compare_state_distributions"),
@@ -145,6 +146,7 @@ rule fit_error_distributions:
         weibull_gof=DTDM["weibull_gof"],
         anderson_darling=DTDM["anderson_darling"],
         max_test_samples=DTDM["max_test_samples"],
+        bootstrap=DTDM["bootstrap"],
         seed=DTDM["seed"],
         code=code_version("fit_error_distributions"),
     conda:
@@ -229,6 +231,8 @@ rule tabulate_dtdm_stats:
     benchmark:
         "results/benchmarks/tabulate_dtdm_stats/stats.tsv",
     params:
+        bootstrap=DTDM["bootstrap"],
+        seed=DTDM["seed"],
         code=code_version("tabulate_dtdm_stats"),
     conda:
         ENV

@@ -1,6 +1,9 @@
 # P3 robot (§2.6, §3.4): prior policies, MPC with a learned dynamics model, DTDM model update.
 
 ROBOT = config["dtdm"]["robot"]
+# one adaptation run per seed (parallel jobs); Figure 8 and the tables take them all
+ROBOT_RUNS = expand("results/p3_dtdm/robot/adaptation_seed-{seed}.nc",
+                    seed=ROBOT["adaptation_seeds"])
 
 
 rule train_prior_policies:
@@ -28,9 +31,11 @@ rule run_robot_adaptation:
     input:
         "results/p3_dtdm/robot/priors.pt",
     output:
-        "results/p3_dtdm/robot/adaptation.nc",
+        "results/p3_dtdm/robot/adaptation_seed-{seed}.nc",
     log:
-        "results/logs/run_robot_adaptation/adaptation.log",
+        "results/logs/run_robot_adaptation/seed-{seed}.log",
+    wildcard_constraints:
+        seed=r"\d+",
     # Cached between runs (--cache; README); Snakemake forbids a benchmark here, so the
     # run summary times it from its log.
     cache:
@@ -40,7 +45,7 @@ rule run_robot_adaptation:
         model=ROBOT["model"],
         mpc=ROBOT["mpc"],
         adaptation=ROBOT["adaptation"],
-        seed=ROBOT["seed"],
+        seed=lambda wc: int(wc.seed),
         code=code_version("run_robot_adaptation"),
     conda:
         ENV
@@ -50,7 +55,7 @@ rule run_robot_adaptation:
 
 rule plot_dtdm_fig8:
     input:
-        "results/p3_dtdm/robot/adaptation.nc",
+        ROBOT_RUNS,
     output:
         png=report("results/p3_dtdm/figures/fig8.png", caption="../report/dtdm_fig8.rst",
                    category=P3_CATEGORY, subcategory="Figures", labels={"figure": "fig8"}),
@@ -60,6 +65,7 @@ rule plot_dtdm_fig8:
     benchmark:
         "results/benchmarks/plot_dtdm_fig8/fig8.tsv",
     params:
+        confidence_level=ROBOT["confidence_level"],
         code=code_version("plot_dtdm_fig8"),
     conda:
         ENV
@@ -69,17 +75,22 @@ rule plot_dtdm_fig8:
 
 rule tabulate_dtdm_robot:
     input:
-        adaptation="results/p3_dtdm/robot/adaptation.nc",
+        adaptation=ROBOT_RUNS,
         priors="results/p3_dtdm/robot/priors.nc",
     output:
         csv=report("results/p3_dtdm/tables/robot.csv", caption="../report/dtdm_robot.rst",
                    category=P3_CATEGORY, subcategory="Tables", labels={"table": "robot"}),
         nc="results/p3_dtdm/tables/robot.nc",
+        summary_csv=report("results/p3_dtdm/tables/robot_summary.csv",
+                           caption="../report/dtdm_robot_summary.rst", category=P3_CATEGORY,
+                           subcategory="Tables", labels={"table": "robot_summary"}),
+        summary_nc="results/p3_dtdm/tables/robot_summary.nc",
     log:
         "results/logs/tabulate_dtdm_robot/robot.log",
     benchmark:
         "results/benchmarks/tabulate_dtdm_robot/robot.tsv",
     params:
+        confidence_level=ROBOT["confidence_level"],
         code=code_version("tabulate_dtdm_robot"),
     conda:
         ENV

@@ -270,6 +270,18 @@ properties:
           lift_onset_s: {$ref: "#/$defs/range", description: "[min, max] of the uniform lift onset within a trial (s)"}
           lift_height_mm: {type: number, exclusiveMinimum: 0, description: "height the object is lifted to (mm)"}
           no_lift_fraction: {type: number, minimum: 0, maximum: 1, description: "fraction of trials without a lift (excluded by the lift-onset rule and counted)"}
+          state_model:
+            description: "null (default): each subject's states follow its roll jump and adaptation (synth.subjects); set (profiles/p3_recovery.yaml): every state is drawn from distributions calibrated so that the ideal and error distances have the given Weibulls (motorloop.synth.lift.calibrate_state_model), a parameter-recovery design"
+            default: null
+            oneOf:
+              - type: "null"
+              - type: object
+                additionalProperties: false
+                required: [weibull_ideal, weibull_error, floor_deg]
+                properties:
+                  weibull_ideal: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2, description: "(shape, scale) of the ideal distances (paper §3.1: 1.062, 2.047)"}
+                  weibull_error: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2, description: "(shape, scale) of the error distances (paper §3.1: 1.504, 4.947)"}
+                  floor_deg: {type: number, minimum: 0, description: "smallest state (deg), above the measurement noise"}
   preprocess:
     type: object
     additionalProperties: false
@@ -758,6 +770,14 @@ properties:
         properties:
           n_mc_samples: {type: integer, minimum: 9, default: 999, description: Monte-Carlo samples of the Weibull Anderson-Darling goodness of fit}
       max_test_samples: {type: integer, minimum: 10, default: 500, description: "distances per set (drawn without replacement) in the goodness-of-fit and error-vs-ideal tests; the fits use all"}
+      bootstrap:
+        type: object
+        additionalProperties: false
+        description: "confidence intervals of the statistics the paper reports (stats.csv ci_low, ci_high, within_ci): percentile intervals over resamples of the subjects (A², Weibull shape and scale, t); R² gets the Fisher-z interval of its correlation"
+        default: {n_boot: 200, confidence_level: 0.95}
+        properties:
+          n_boot: {type: integer, minimum: 2, default: 200, description: "subject resamples per interval"}
+          confidence_level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95, description: "level of the intervals"}
       cvar_alpha: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.1, description: CVaR tail probability (fraction of largest distances)}
       seed: {type: integer, minimum: 0, default: 0, description: seeds every resampling of the P3 stage}
       betas_source: {type: string, enum: [table, nifti], default: table, description: "where the P3 betas come from: the tidy table (data.betas or built-in) or beta images (dtdm.nifti)"}
@@ -842,7 +862,9 @@ properties:
         additionalProperties: false
         description: P3 robot lift with a shifting centre of mass (§2.6, §3.4)
         properties:
-          seed: {type: integer, minimum: 0, description: "seeds priors, model and block placements"}
+          seed: {type: integer, minimum: 0, description: "seeds the prior policies"}
+          adaptation_seeds: {type: array, items: {type: integer, minimum: 0}, minItems: 1, uniqueItems: true, default: [0, 1, 2], description: "one adaptation run (its own Snakemake job) per seed: it seeds the dynamics model, mini-batches, MPC noise and block placements; the tables and Fig. 8 report the mean and CI over them"}
+          confidence_level: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.95, description: "level of the Student-t intervals over seeds (robot_summary.csv, Fig. 8)"}
           env:
             type: object
             additionalProperties: false
@@ -926,8 +948,8 @@ properties:
               n_post_trials: {type: integer, minimum: 1, description: "MPC trials per arm after the switch (Fig. 8)"}
               updates_per_trial: {type: integer, minimum: 1, description: "Adam steps of the dynamics model after each trial"}
               arms: {type: array, items: {type: string, enum: [none, mse, dtdm]}, minItems: 1, description: "arms run after the switch: none (model frozen), mse (paper eq. 8), dtdm (paper eq. 7)"}
-              replay: {type: string, enum: [since_switch, all], description: "transitions the post-switch updates sample: since_switch or all"}
+              replay: {type: string, enum: [since_switch, all], description: "transitions the post-switch updates sample uniformly: since_switch (default deviation, docs/deviations.md) or all (the paper's uniform replay over the whole buffer, profiles/paper.yaml)"}
               reset_optimizer: {type: boolean, description: "start each updating arm with a fresh Adam instead of the pre-switch moments"}
-              reference_trials: {type: integer, minimum: 1, description: "last pre-switch trials that define W_i and the pre-switch error level"}
-              adapt_window: {type: integer, minimum: 1, description: "trials over which the median error decides trials-to-adapt"}
-              adapt_tolerance: {type: number, minimum: 0, description: "trials-to-adapt: the median error must fall to the pre-switch level x (1 + this)"}
+              reference_trials: {type: integer, minimum: 1, description: "last pre-switch trials that define W_i, the pre-switch error level and the trials-to-adapt threshold (at least adapt_window)"}
+              adapt_window: {type: integer, minimum: 1, description: "trials over which the median error (the windowed error) decides trials-to-adapt"}
+              adapt_tolerance: {type: number, minimum: 0, description: "trials-to-adapt: the first post-switch trial from which the windowed error stays at or below the largest windowed error of the reference trials x (1 + this)"}

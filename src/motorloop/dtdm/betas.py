@@ -220,8 +220,12 @@ def lift_bin_selection(n_bins: int, bin_width_s: float, pre_lift_onset_bin: int,
                          f"{pre.tolist()} must be bins of 0..{n_bins - 1} outside the lift bins "
                          f"{lift.tolist()}")
     bins = responses["fir_bin"].values
-    return responses.assign(is_lift_bin=("fir_bin", np.isin(bins, lift)),
-                            is_pre_lift_bin=("fir_bin", np.isin(bins, pre)))
+    out = responses.assign(is_lift_bin=("fir_bin", np.isin(bins, lift)),
+                           is_pre_lift_bin=("fir_bin", np.isin(bins, pre)),
+                           lift_margin=responses["p_lift"] - float(threshold))
+    out["lift_margin"].attrs["description"] = "P(lift | bin) minus the lift threshold"
+    out.attrs["lift_threshold"] = float(threshold)
+    return out
 
 
 def _within_subject_distances(f: np.ndarray, cond_idx: Sequence[int], other_idx=None):
@@ -363,5 +367,6 @@ def beta_distance_comparison(features: xr.Dataset, design: ConditionDesign,
                    combine_attrs="drop")
     out["mean_beta_deviation"] = weibulls["deviation"].sel(fir_bin=lift).mean("fir_bin")
     out.attrs.update(weibulls.attrs, lift_bins=" ".join(map(str, lift)),
-                     t_test=tests.attrs["test"])
+                     t_test=tests.attrs["test"],
+                     lift_threshold=float(bins.attrs.get("lift_threshold", np.nan)))
     return out

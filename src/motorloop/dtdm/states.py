@@ -30,6 +30,7 @@ from motorloop.analysis.weibull import (
     weibull_mean,
 )
 from motorloop.dtdm.conditions import ConditionDesign
+from motorloop.dtdm.intervals import state_ad_intervals, weibull_intervals
 from motorloop.errors import InputError
 from motorloop.preprocess.kinematics import LiftCriteria, lift_states
 from motorloop.stats.rank_tests import (
@@ -268,7 +269,8 @@ def _checked(source, call, *args, **kwargs):
 
 def state_distribution_tests(states: xr.Dataset, design: ConditionDesign, histogram_bins: int,
                              n_resamples: int, n_repeats: int, seed_of: Callable[[str], int],
-                             source: str = "lift states") -> xr.Dataset:
+                             source: str = "lift states", n_boot: int = 200,
+                             confidence_level: float = 0.95) -> xr.Dataset:
     """State histograms per condition and Anderson-Darling tests of the state distributions.
 
     The tests: pre/post against rotation and pre against post (permutation p), and pre/post
@@ -287,16 +289,19 @@ def state_distribution_tests(states: xr.Dataset, design: ConditionDesign, histog
         Repeats of the resampled test.
     seed_of : callable
         Name -> seed of that named random stream (``resampled_histograms``, one per comparison
-        of :data:`STATE_COMPARISONS`, ``resampled_ad``).
+        of :data:`STATE_COMPARISONS`, ``resampled_ad``, ``ad_interval``).
     source : str
         Named in error messages (the file).
+    n_boot, confidence_level : int, float
+        Subject resamples and level of the A² intervals
+        (:func:`motorloop.dtdm.intervals.state_ad_intervals`).
 
     Returns
     -------
     xarray.Dataset
-        The histograms, with ``ad_statistic``, ``ad_p`` (comparison), ``ad_n`` (comparison,
-        sample), ``resampled_statistic`` (repeat) and its medians ``resampled_statistic_median``
-        and ``resampled_p_median``.
+        The histograms, with ``ad_statistic``, ``ad_p``, ``ad_ci`` (comparison, bound),
+        ``ad_n`` (comparison, sample), ``resampled_statistic`` (repeat) and its medians
+        ``resampled_statistic_median`` and ``resampled_p_median``.
     """
     hist = state_histograms(states, design, histogram_bins, seed_of("resampled_histograms"))
     samples = state_samples(states)
@@ -305,6 +310,15 @@ def state_distribution_tests(states: xr.Dataset, design: ConditionDesign, histog
              for name, a, b in STATE_COMPARISONS}
     resampled = _checked(source, anderson_darling_resampled, samples["prepost"],
                          samples["rot"], n_repeats=n_repeats, seed=seed_of("resampled_ad"))
+    valid = _valid_states(states)
+    by_subject = [state_samples(valid.isel(trial=valid["subject"].values == s))
+                  for s in np.unique(valid["subject"].values)]
+    ad_ci = (_checked(source, state_ad_intervals, by_subject, STATE_COMPARISONS, n_boot=n_boot,
+                      confidence_level=confidence_level, seed=seed_of("ad_interval"))
+             if len(by_subject) >= 2 else  # no subjects to resample
+             xr.DataArray(np.full((len(STATE_COMPARISONS), 2), np.nan), dims=("comparison", "bound"),
+                          coords={"comparison": [c[0] for c in STATE_COMPARISONS],
+                                  "bound": ["low", "high"]}))
     out = hist.assign(
         ad_statistic=("comparison", [float(t["statistic"]) for t in tests.values()]),
         ad_p=("comparison", [float(t["p"]) for t in tests.values()]),
@@ -313,6 +327,7 @@ def state_distribution_tests(states: xr.Dataset, design: ConditionDesign, histog
         resampled_statistic_median=resampled["statistic_median"],
         resampled_p_median=resampled["p_tabulated_median"],
     ).assign_coords(comparison=list(tests), sample=["first", "second"])
+    out["ad_ci"] = ad_ci.sel(comparison=list(tests))
     out.attrs.update(ad_method="k-sample Anderson-Darling (midrank), permutation p",
                      resampled_method=resampled.attrs["method"])
     return out
@@ -420,7 +435,8 @@ def subsample(x: np.ndarray, max_samples: int, rng: np.random.Generator) -> np.n
 
 def error_distributions(states: xr.Dataset, subjects: Sequence[str], *, cvar_alpha: float,
                         histogram_bins: int, n_mc_samples: int, n_resamples: int,
-                        max_test_samples: int, seed_of: Callable[[str], int]) -> xr.Dataset:
+                        max_test_samples: int, seed_of: Callable[[str], int],
+                        n_boot: int = 200, confidence_level: float = 0.95) -> xr.Dataset:
     """Distance distributions, their Weibull fits and errors, and the tests of the pooled ones.
 
     The pooled ideal and error distances are each subsampled to at most ``max_test_samples``
@@ -445,14 +461,18 @@ def error_distributions(states: xr.Dataset, subjects: Sequence[str], *, cvar_alp
         Most distances per tested set.
     seed_of : callable
         Name -> seed of that named random stream (``distance_subsample``, ``gof_ideal``,
-        ``gof_error``, ``distance_ad``).
+        ``gof_error``, ``distance_ad``, ``weibull_interval``).
+    n_boot, confidence_level : int, float
+        Subject resamples and level of the pooled Weibull intervals
+        (:func:`motorloop.dtdm.intervals.weibull_intervals`).
 
     Returns
     -------
     xarray.Dataset
         The fits of :func:`subject_error_distributions` and histograms of
         :func:`distance_histograms`, with ``gof_statistic``, ``gof_p``, ``gof_n`` and
-        ``gof_shape`` (distribution), ``distance_ad_statistic`` and ``distance_ad_p``.
+        ``gof_shape`` (distribution), ``distance_ad_statistic`` and ``distance_ad_p``, and
+        ``pooled_weibull_ci`` (distribution, parameter, bound).
     """
     fits, distances = subject_error_distributions(states, subjects, cvar_alpha)
     hist = distance_histograms(distances, histogram_bins)
@@ -470,6 +490,10 @@ def error_distributions(states: xr.Dataset, subjects: Sequence[str], *, cvar_alp
         gof_shape=("distribution", [float(t["shape"]) for t in tests]),
         distance_ad_statistic=float(ad["statistic"]), distance_ad_p=float(ad["p"]),
     )
+    if len(subjects) >= 2:
+        out["pooled_weibull_ci"] = weibull_intervals(
+            distances, subjects, n_boot=n_boot, confidence_level=confidence_level,
+            seed=seed_of("weibull_interval"))
     out.attrs.update(fits.attrs, test_samples=f"at most {max_test_samples} distances per set, "
                      "drawn without replacement (seeded)")
     return out

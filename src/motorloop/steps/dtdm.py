@@ -79,7 +79,9 @@ def compare_state_distributions(inputs, outputs, params):
     ad = params["anderson_darling"]
     out = state_distribution_tests(states, _design(params), params["histogram_bins"],
                                    ad["n_resamples"], ad["n_repeats"],
-                                   functools.partial(seed_for, params["seed"]), source=inputs[0])
+                                   functools.partial(seed_for, params["seed"]), source=inputs[0],
+                                   n_boot=params["bootstrap"]["n_boot"],
+                                   confidence_level=params["bootstrap"]["confidence_level"])
     for name, _, _ in STATE_COMPARISONS:
         t = out.sel(comparison=name)
         log.info("states %s: A2 = %.3f, p = %.4g (n = %d, %d)", name, float(t["ad_statistic"]),
@@ -106,7 +108,9 @@ def fit_error_distributions(inputs, outputs, params):
         n_mc_samples=params["weibull_gof"]["n_mc_samples"],
         n_resamples=params["anderson_darling"]["n_resamples"],
         max_test_samples=params["max_test_samples"],
-        seed_of=functools.partial(seed_for, params["seed"]))
+        seed_of=functools.partial(seed_for, params["seed"]),
+        n_boot=params["bootstrap"]["n_boot"],
+        confidence_level=params["bootstrap"]["confidence_level"])
     for k in ("ideal", "error"):
         f = out.sel(distribution=k)
         log.info("pooled W_%s: shape %.4f, scale %.4f (%d distances); AD goodness of fit on %d: "
@@ -239,7 +243,14 @@ def tabulate_dtdm_stats(inputs, outputs, params):
     artifacts = {name: read_artifact(getattr(inputs, name)) for name in (
         "state_tests", "error_weibulls", "beta_weibulls", "relations", "features")}
     attrs = attrs_for("tabulate_dtdm_stats", params, inputs)
-    table = stats_table(**artifacts, paper_values=read_paper_values(inputs.paper_values))
+    table = stats_table(**artifacts, paper_values=read_paper_values(inputs.paper_values),
+                        n_boot=params["bootstrap"]["n_boot"],
+                        confidence_level=params["bootstrap"]["confidence_level"],
+                        seed=seed_for(params["seed"], "ttest_interval"))
+    known = np.isfinite(table["within_ci"].values)
+    log.info("paper values within the run's %.0f %% intervals: %d of %d with an interval",
+             100 * params["bootstrap"]["confidence_level"],
+             int(table["within_ci"].values[known].sum()), int(known.sum()))
     write_table(table, outputs.csv, outputs.nc, attrs)
     log.info("statistics table: %d rows (%d with the paper's value) -> %s", table.sizes["row"],
              int(np.isfinite(table["paper_value"].values).sum()), outputs.csv)

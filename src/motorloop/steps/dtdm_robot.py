@@ -31,7 +31,7 @@ def train_prior_policies(inputs, outputs, params):
 
 
 def run_robot_adaptation(inputs, outputs, params):
-    """Train the dynamics model with the centred COM, switch it, compare the three updates."""
+    """One seed: train the dynamics model with the centred COM, switch it, compare the updates."""
     import torch
 
     from motorloop.dtdm.robot import adapt_to_com_switch, load_priors
@@ -48,15 +48,26 @@ def plot_dtdm_fig8(inputs, outputs, params):
     from motorloop.dtdm.robot_figures import plot_dtdm_fig8 as draw
     from motorloop.figures.style import save_figure
 
-    data = fig8_data(read_artifact(inputs[0]))
+    data = fig8_data([read_artifact(p) for p in inputs], params["confidence_level"])
     write_artifact(data, outputs.data, attrs_for("plot_dtdm_fig8", params, inputs))
     save_figure(draw(data), outputs.png)
 
 
 def tabulate_dtdm_robot(inputs, outputs, params):
-    """Per controller: error before/after the switch, trials to adapt, mean |roll|."""
-    from motorloop.dtdm.adaptation import robot_table
+    """Per run and controller: error before/after the switch, trials to adapt, mean |roll|; per
+    controller: their mean and CI over seeds and how many runs never adapted."""
+    from motorloop.dtdm.adaptation import robot_summary, robot_table
 
-    table = robot_table(read_artifact(inputs.adaptation), read_artifact(inputs.priors))
-    ds = xr.Dataset.from_dataframe(table.reset_index(drop=True).rename_axis("row"))
-    write_table(ds, outputs.csv, outputs.nc, attrs_for("tabulate_dtdm_robot", params, inputs))
+    table = robot_table([read_artifact(p) for p in inputs.adaptation],
+                        read_artifact(inputs.priors))
+    summary = robot_summary(table, params["confidence_level"])
+    attrs = attrs_for("tabulate_dtdm_robot", params, inputs)
+    for frame, csv, nc in ((table, outputs.csv, outputs.nc),
+                           (summary, outputs.summary_csv, outputs.summary_nc)):
+        ds = xr.Dataset.from_dataframe(frame.reset_index(drop=True).rename_axis("row"))
+        write_table(ds, csv, nc, attrs)
+    for row in summary.itertuples():
+        log.info("%s: %d of %d runs adapted (trials to adapt %.1f); mean |roll| after the switch "
+                 "%.2f deg [%.2f, %.2f]", row.arm, row.n_adapted, row.n_runs,
+                 row.trials_to_adapt_mean, row.mean_abs_roll_post_deg_mean,
+                 row.mean_abs_roll_post_deg_ci_low, row.mean_abs_roll_post_deg_ci_high)

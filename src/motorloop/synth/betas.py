@@ -18,17 +18,24 @@ from motorloop.synth.lift import SubjectAdaptation
 CONDITIONS = ("pre_2_4", "pre_5_7", "pre_8_10", "rot_11", "post_12_14", "post_15_17",
               "post_18_20")
 ROTATION_CONDITION = "rot_11"
-# Structures of the Juelich histological atlas (FSL); SENSORIMOTOR_STRUCTURES are P3's eight
-# sensorimotor groups (AIPS, cerebellum, insula, 4a, 4p, parietal operculum, S1, SPL).
-SENSORIMOTOR_STRUCTURES = (
-    "GM Anterior intra-parietal sulcus hIP1", "GM Anterior intra-parietal sulcus hIP2",
-    "GM Cerebellum", "GM Insula Ig1", "GM Insula Id1", "GM Primary motor cortex BA4a",
-    "GM Primary motor cortex BA4p", "GM Secondary somatosensory cortex / Parietal operculum OP1",
-    "GM Secondary somatosensory cortex / Parietal operculum OP4",
-    "GM Primary somatosensory cortex BA1", "GM Primary somatosensory cortex BA2",
-    "GM Primary somatosensory cortex BA3a", "GM Primary somatosensory cortex BA3b",
-    "GM Superior parietal lobule 5Ci", "GM Superior parietal lobule 7A",
-)
+# Structures of the Juelich histological atlas (FSL). SENSORIMOTOR_STRUCTURES are every sub-area
+# that the atlas labels for P3's eight sensorimotor structures (§2.5: AIPS, cerebellum, insula,
+# 4a, 4p, parietal operculum, primary somatosensory cortex, SPL).
+SENSORIMOTOR_GROUPS = {
+    "anterior intra-parietal sulcus": tuple(
+        f"GM Anterior intra-parietal sulcus hIP{k}" for k in (1, 2, 3)),
+    "cerebellum": ("GM Cerebellum",),
+    "insula": ("GM Insula Id1", "GM Insula Ig1", "GM Insula Ig2"),
+    "motor 4a": ("GM Primary motor cortex BA4a",),
+    "motor 4p": ("GM Primary motor cortex BA4p",),
+    "parietal operculum": tuple(
+        f"GM Secondary somatosensory cortex / Parietal operculum OP{k}" for k in (1, 2, 3, 4)),
+    "primary somatosensory cortex": tuple(
+        f"GM Primary somatosensory cortex BA{k}" for k in ("1", "2", "3a", "3b")),
+    "superior parietal lobule": tuple(
+        f"GM Superior parietal lobule {k}" for k in ("5Ci", "5L", "5M", "7A", "7M", "7P", "7PC")),
+}
+SENSORIMOTOR_STRUCTURES = tuple(s for group in SENSORIMOTOR_GROUPS.values() for s in group)
 OTHER_STRUCTURES = tuple(
     f"GM {name}" for name in (
         "Amygdala centromedian group", "Amygdala laterobasal group", "Broca's area BA44",
@@ -37,11 +44,7 @@ OTHER_STRUCTURES = tuple(
         "Inferior parietal lobule PFcm", "Inferior parietal lobule PFm", "Inferior parietal lobule PGa",
         "Inferior parietal lobule PGp", "Lateral geniculate body", "Medial geniculate body",
         "Premotor cortex BA6", "Visual cortex V1 BA17", "Visual cortex V2 BA18", "Visual cortex V3V",
-        "Visual cortex V4", "Visual cortex V5", "Superior parietal lobule 5L",
-        "Superior parietal lobule 5M", "Superior parietal lobule 7M", "Superior parietal lobule 7P",
-        "Superior parietal lobule 7PC", "Mammillary body", "Anterior intra-parietal sulcus hIP3",
-        "Insula Ig2", "Secondary somatosensory cortex / Parietal operculum OP2",
-        "Secondary somatosensory cortex / Parietal operculum OP3",
+        "Visual cortex V4", "Visual cortex V5", "Mammillary body",
     )
 ) + tuple(f"WM {name}" for name in (
     "Acoustic radiation", "Callosal body", "Cingulum", "Corticospinal tract", "Fornix",

@@ -48,11 +48,12 @@ def peak_roll(subject: SubjectAdaptation, trial_index: np.ndarray, rng) -> np.nd
 
 
 def lift_trace(peak_deg: float, onset_s: float, duration_s: float, rate_hz: float,
-               lift_height_mm: float, rng, lifted: bool = True):
+               lift_height_mm: float, rng, lifted: bool = True, noise: bool = True):
     """Height (mm) and roll (deg) traces of one trial sampled at ``rate_hz``.
 
     The object rises by a minimum-jerk profile from ``onset_s``; the roll follows a bump that
-    peaks at ``peak_deg`` 120 ms after onset and is then corrected.
+    peaks at ``peak_deg`` 120 ms after onset and is then corrected. ``noise=False`` leaves out
+    the measurement noise (and draws nothing from ``rng``).
     """
     t = np.arange(int(round(duration_s * rate_hz))) / rate_hz
     if lifted:
@@ -62,25 +63,138 @@ def lift_trace(peak_deg: float, onset_s: float, duration_s: float, rate_hz: floa
     s = t - onset_s
     bump = np.where(s > 0, (s / 0.12) * np.exp(1 - s / 0.12), 0.0) if lifted else 0.0 * s
     roll = peak_deg * bump
-    height = height + rng.normal(0.0, 0.05, t.size)
-    roll = roll + rng.normal(0.0, 0.1, t.size)
+    if noise:
+        height = height + rng.normal(0.0, 0.05, t.size)
+        roll = roll + rng.normal(0.0, 0.1, t.size)
     return t, height, roll
+
+
+@dataclass(frozen=True)
+class StateModel:
+    """Lift states drawn from fixed distributions (the recovery design, no per-subject jump).
+
+    A pre/post state is ``floor_deg + Gamma(prepost_shape, prepost_scale)``, a rotation state
+    (the first trial after a switch) ``floor_deg + Gamma(rot_shape, rot_scale)``, both in deg
+    of the measured state (max |roll| after lift onset).
+    """
+
+    floor_deg: float
+    prepost_shape: float
+    prepost_scale: float
+    rot_shape: float
+    rot_scale: float
+
+
+def _distance_weibull(x: np.ndarray, y: np.ndarray | None = None) -> np.ndarray:
+    """Weibull (shape, scale) of |x_i - y_i| (y None: x against x shifted by one)."""
+    import torch
+
+    from motorloop.analysis.weibull import fit_weibull_torch
+
+    d = np.abs(x - (np.roll(x, 1) if y is None else y))
+    with torch.no_grad():
+        k, lam = fit_weibull_torch(torch.as_tensor(d[d > 0], dtype=torch.float64))
+    return np.array([float(k), float(lam)])
+
+
+def calibrate_state_model(weibull_ideal, weibull_error, floor_deg: float = 1.0,
+                          n_samples: int = 20_000, seed: int = 0) -> StateModel:
+    """The state distributions whose distances have the given Weibulls (location 0).
+
+    The ideal distances are |x - x'| of two pre/post states, the error distances |x - y| of a
+    pre/post and a rotation state (as :mod:`motorloop.dtdm.states` takes them). The gamma shape
+    and scale of each are found by Nelder-Mead on the log-parameters, the Weibull fitted to
+    ``n_samples`` Monte Carlo pairs drawn from fixed uniforms (so the objective is smooth and
+    the same seed gives the same result): first the pre/post distribution from
+    ``weibull_ideal``, then the rotation distribution from ``weibull_error``.
+
+    Parameters
+    ----------
+    weibull_ideal, weibull_error : (shape, scale)
+        Targets, e.g. the paper's (1.062, 2.047) and (1.504, 4.947) (§3.1).
+    floor_deg : float
+        Smallest state, >= 0 (keeps every state above the measurement noise).
+    n_samples : int
+    seed : int
+
+    Returns
+    -------
+    StateModel
+    """
+    from scipy import optimize, stats
+
+    targets = [np.log(np.asarray(w, dtype=float)) for w in (weibull_ideal, weibull_error)]
+    if any(t.shape != (2,) or not np.isfinite(t).all() for t in targets):
+        raise ValueError("weibull_ideal, weibull_error: expected positive (shape, scale) pairs, "
+                         f"got {weibull_ideal}, {weibull_error}")
+    if not floor_deg >= 0:
+        raise ValueError(f"floor_deg: expected a value >= 0, got {floor_deg}")
+    u = np.random.default_rng(seed).uniform(1e-9, 1 - 1e-9, (2, int(n_samples)))
+
+    def draw(log_params, row):
+        k, theta = np.exp(log_params)
+        return floor_deg + theta * stats.gamma.ppf(u[row], k)
+
+    def solve(loss, start):
+        return optimize.minimize(loss, start, method="Nelder-Mead",
+                                 options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": 1000}).x
+
+    ideal = solve(lambda lp: np.sum((np.log(_distance_weibull(draw(lp, 0))) - targets[0]) ** 2),
+                  np.array([0.0, targets[0][1]]))
+    x = draw(ideal, 0)
+    rot = solve(lambda lp: np.sum((np.log(_distance_weibull(x, draw(lp, 1))) - targets[1]) ** 2),
+                np.array([np.log(2.0), targets[1][1] - np.log(2.0)]))
+    return StateModel(float(floor_deg), *map(float, np.exp(ideal)), *map(float, np.exp(rot)))
+
+
+def measured_gain(onset_s: float, params: dict) -> float:
+    """Measured state of a noise-free trial whose roll bump peaks at 1 deg.
+
+    What the P3 pipeline sees (max |roll| of the filtered trace after the detected lift onset,
+    the paper's criteria of `motorloop.preprocess.kinematics.LiftCriteria` at
+    ``params["rate_hz"]``) per deg of ``peak_deg``.
+    """
+    from motorloop.preprocess.kinematics import LiftCriteria, lift_state
+
+    _, height, roll = lift_trace(1.0, onset_s, params["trial_duration_s"], params["rate_hz"],
+                                 params["lift_height_mm"], None, noise=False)
+    return float(lift_state(height, roll, LiftCriteria(fs=params["rate_hz"])).state_deg)
+
+
+def _state_model_peaks(model: StateModel, trial_index: np.ndarray, rng) -> np.ndarray:
+    """Signed target states (deg) of one run's trials under ``model``."""
+    rot = trial_index % SWITCH_EVERY == 0
+    side = np.where((trial_index // SWITCH_EVERY) % 2 == 0, 1.0, -1.0)
+    state = np.where(rot, rng.gamma(model.rot_shape, model.rot_scale, trial_index.size),
+                     rng.gamma(model.prepost_shape, model.prepost_scale, trial_index.size))
+    return side * (model.floor_deg + state)
 
 
 def simulate_lift_table(subjects: list[SubjectAdaptation], n_runs: int, trials_per_run: int,
                         params: dict, seed: int) -> pd.DataFrame:
     """Tidy table ``subject, run, block, trial, trial_in_block, weight_side, grasp, time,
-    height_mm, roll_deg`` of every trial's traces."""
+    height_mm, roll_deg`` of every trial's traces.
+
+    With ``params["state_model"]`` set (``weibull_ideal``, ``weibull_error``, ``floor_deg``:
+    the recovery design), every subject's states are drawn from the distributions of
+    :func:`calibrate_state_model` instead of its adaptation, and each trial's roll peak is
+    scaled by :func:`measured_gain` so that the measured state is the drawn one.
+    """
     rng = np.random.default_rng(seed)
+    spec = params.get("state_model")
+    model = None if spec is None else calibrate_state_model(
+        spec["weibull_ideal"], spec["weibull_error"], spec["floor_deg"], seed=seed)
     frames = []
     trial_index = np.arange(trials_per_run)
     for s, subject in enumerate(subjects):
         for run in range(1, n_runs + 1):
-            peaks = peak_roll(subject, trial_index, rng)
+            peaks = (peak_roll(subject, trial_index, rng) if model is None
+                     else _state_model_peaks(model, trial_index, rng))
             lifted = rng.random(trials_per_run) >= params["no_lift_fraction"]
             for i in trial_index:
                 onset = rng.uniform(*params["lift_onset_s"])
-                t, height, roll = lift_trace(peaks[i], onset, params["trial_duration_s"],
+                peak = peaks[i] if model is None else peaks[i] / measured_gain(onset, params)
+                t, height, roll = lift_trace(peak, onset, params["trial_duration_s"],
                                              params["rate_hz"], params["lift_height_mm"], rng,
                                              lifted=bool(lifted[i]))
                 frames.append(pd.DataFrame({

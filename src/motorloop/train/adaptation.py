@@ -14,9 +14,10 @@ Protocol (one call of `run_adaptation`):
 
 Every trial's model error is measured before the model trains on that trial (held out): the mean
 of || (s' - f(s, a)) / sigma_delta || over its transitions. Error levels are medians over trials
-(the pre-switch level over the last `reference_trials`), and "trials to adapt" is the first
-post-switch trial from which the median error over `adapt_window` trials is back within
-`adapt_tolerance` of the pre-switch level.
+(the pre-switch level over the last `reference_trials`). "Trials to adapt" (`trials_to_adapt`) is
+the first post-switch trial from which the windowed error (the median over `adapt_window` trials)
+stays at or below a threshold taken from the pre-switch error: the largest windowed error of the
+last `reference_trials` pre-switch trials, times 1 + `adapt_tolerance`.
 """
 
 from __future__ import annotations
@@ -33,9 +34,10 @@ from motorloop.analysis.weibull import fit_weibull, fit_weibull_torch, weibull_k
 from motorloop.envs.lift import ACTION_DIM, OBS_DIM, LiftEnv
 from motorloop.models.dynamics import DynamicsModel, ReplayBuffer, mse_loss, prediction_distances
 from motorloop.train.mpc import lift_roll_cost, plan_action
-from motorloop.validation import check_integer
+from motorloop.validation import check_integer, check_positive_real
 
-__all__ = ["ARMS", "dtdm_objective", "run_adaptation", "run_trial", "trials_to_adapt"]
+__all__ = ["ARMS", "adapt_threshold", "dtdm_objective", "run_adaptation", "run_trial",
+           "trials_to_adapt", "windowed_error"]
 
 ARMS = ("none", "mse", "dtdm")
 log = logging.getLogger(__name__)
@@ -60,33 +62,65 @@ def dtdm_objective(distances: torch.Tensor, ideal_shape, ideal_scale) -> torch.T
     return weibull_kl_torch(ideal_shape, ideal_scale, shape_e, scale_e)
 
 
-def trials_to_adapt(errors, reference: float, window: int, tolerance: float) -> float:
-    """First k with median(errors[k : k + window]) <= reference * (1 + tolerance); NaN if none.
+def windowed_error(errors, window: int) -> np.ndarray:
+    """Median of ``errors`` over each run of ``window`` consecutive trials (length n - window + 1).
 
     The median over trials, because one trial in which the block slips far or drops carries an
     error 10-100 times the typical one.
+    """
+    e = np.asarray(errors, dtype=float)
+    window = check_integer(window, "window", 1)
+    if e.ndim != 1 or e.size < window:
+        raise ValueError(f"errors: expected at least window={window} trials, got shape {e.shape}")
+    return np.median(np.lib.stride_tricks.sliding_window_view(e, window), axis=-1)
+
+
+def adapt_threshold(pre_errors, window: int, tolerance: float) -> float:
+    """The error level a run must return to: max of the pre-switch windowed error x (1 + tolerance).
 
     Parameters
     ----------
-    errors : array-like, shape (n,)
-        Model error per post-switch trial.
-    reference : float
-        Pre-switch error level.
+    pre_errors : array-like, shape (n,)
+        Model error per pre-switch trial (the reference trials), n >= `window`.
     window : int
-        Trials averaged.
+        Trials per window (`windowed_error`).
     tolerance : float
-        Relative margin (0.1: within 10 %).
+        Relative margin above the largest pre-switch window, >= 0.
 
     Returns
     -------
     float
     """
+    check_positive_real(tolerance, "tolerance", allow_zero=True)
+    return float(windowed_error(pre_errors, window).max() * (1.0 + tolerance))
+
+
+def trials_to_adapt(errors, threshold: float, window: int) -> float:
+    """First post-switch trial k from which every windowed error stays <= `threshold`.
+
+    Parameters
+    ----------
+    errors : array-like, shape (n,)
+        Model error per post-switch trial.
+    threshold : float
+        From `adapt_threshold`.
+    window : int
+        Trials per window (`windowed_error`).
+
+    Returns
+    -------
+    float
+        k (0 = the first post-switch window is already back), NaN if the last window is above
+        the threshold (the run never adapts) or there are fewer than `window` trials.
+    """
     e = np.asarray(errors, dtype=float)
-    if window < 1 or e.size < window:
+    if e.size < window:
         return float("nan")
-    levels = np.median(np.lib.stride_tricks.sliding_window_view(e, window), axis=-1)
-    hits = np.nonzero(levels <= reference * (1.0 + tolerance))[0]
-    return float(hits[0]) if hits.size else float("nan")
+    above = np.nonzero(~(windowed_error(e, window) <= threshold))[0]
+    if above.size == 0:
+        return 0.0
+    k = int(above[-1]) + 1
+    return float(k) if k <= e.size - window else float("nan")
 
 
 def _generator(*key: int) -> torch.Generator:
@@ -190,9 +224,11 @@ def run_adaptation(env: LiftEnv, priors: Sequence, *, com_pre: float = 0.0,
         error x100 after one post-switch trial).
     reference_trials : int
         Last pre-switch trials that define W_i (distances of the final pre-switch model on their
-        transitions) and the pre-switch error level (their held-out errors).
+        transitions), the pre-switch error level and the adaptation threshold (their held-out
+        errors); at least `adapt_window`.
     adapt_window, adapt_tolerance : int, float
-        Criterion of `trials_to_adapt`.
+        Criterion of `trials_to_adapt`: the threshold is `adapt_threshold` of the reference
+        trials' held-out errors.
     seed : int
         Seeds the model, the mini-batches, the MPC noise and the block positions (trial i uses
         block seed ``seed + i`` in every arm, so arms are compared on the same trials).
@@ -204,7 +240,7 @@ def run_adaptation(env: LiftEnv, priors: Sequence, *, com_pre: float = 0.0,
         ``lifted``, ``off_centre_fraction``; per (arm, trial, step): ``abs_roll_deg``; per
         (arm, iteration): ``loss`` (the arm's objective) and ``batch_mse``; summaries
         ``error_pre`` (median held-out error of the last `reference_trials` before the switch),
-        and per arm ``error_post_last`` (median over the last `adapt_window` trials),
+        ``adapt_threshold`` (`adapt_threshold` of those trials), and per arm ``error_post_last`` (median over the last `adapt_window` trials),
         ``trials_to_adapt``, ``mean_abs_roll_post_deg`` (all post-switch trials and steps),
         ``lift_rate_post``; ``mean_abs_roll_pre_deg`` (last `adapt_window` pre-switch trials);
         coords ``phase`` and ``com_offset`` per trial; attrs with the seeds, sizes and W_i.
@@ -226,6 +262,10 @@ def run_adaptation(env: LiftEnv, priors: Sequence, *, com_pre: float = 0.0,
     if reference_trials > n_pre_trials:
         raise ValueError(f"reference_trials: {reference_trials} exceeds n_pre_trials "
                          f"{n_pre_trials}")
+    if adapt_window > min(reference_trials, n_post_trials):
+        raise ValueError(f"adapt_window: {adapt_window} exceeds reference_trials "
+                         f"{reference_trials} or n_post_trials {n_post_trials}")
+    check_positive_real(adapt_tolerance, "adapt_tolerance", allow_zero=True)
     env.set_com(com_post)  # validates the post-switch offset before any work
     env.set_com(com_pre)
 
@@ -290,7 +330,8 @@ def run_adaptation(env: LiftEnv, priors: Sequence, *, com_pre: float = 0.0,
     reference = np.concatenate([_trial_distances(model, t) for t in last])
     ideal = fit_weibull(reference, "pre-switch prediction-error distances")
     held_out = shared["errors"][n_pre_total - reference_trials:]
-    error_pre = float(np.median([e.mean() for e in held_out]))  # see trials_to_adapt
+    error_pre = float(np.median([e.mean() for e in held_out]))  # see windowed_error
+    threshold = adapt_threshold([e.mean() for e in held_out], adapt_window, adapt_tolerance)
     since = buffer.n_added if replay == "since_switch" else 0
 
     # 3. the switch, then one branch per arm from the same state.
@@ -312,8 +353,8 @@ def run_adaptation(env: LiftEnv, priors: Sequence, *, com_pre: float = 0.0,
         per_arm[arm] = {key: shared[key] + record[key] for key in lists}
     env.set_com(com_pre)
     return _to_dataset(per_arm, arms, n_warmup_trials, n_pre_total, n_trials, episode_steps,
-                       com_pre, com_post, ideal, error_pre, adapt_window, adapt_tolerance,
-                       env.n_substeps * float(env.model.opt.timestep),
+                       com_pre, com_post, ideal, error_pre, threshold, adapt_window,
+                       adapt_tolerance, env.n_substeps * float(env.model.opt.timestep),
                        {"seed": seed, "n_warmup_trials": n_warmup_trials,
                         "n_pre_trials": n_pre_trials, "n_post_trials": n_post_trials,
                         "episode_steps": episode_steps, "updates_per_trial": updates_per_trial,
@@ -325,7 +366,7 @@ def run_adaptation(env: LiftEnv, priors: Sequence, *, com_pre: float = 0.0,
 
 
 def _to_dataset(per_arm, arms, n_warmup, n_pre_total, n_trials, steps, com_pre, com_post, ideal,
-                error_pre, window, tolerance, control_dt, attrs) -> xr.Dataset:
+                error_pre, threshold, window, tolerance, control_dt, attrs) -> xr.Dataset:
     def stack(fn):
         return np.array([[fn(t) for t in per_arm[a]["trials"]] for a in arms])
 
@@ -348,9 +389,10 @@ def _to_dataset(per_arm, arms, n_warmup, n_pre_total, n_trials, steps, com_pre, 
             "loss": (("arm", "iteration"), loss),
             "batch_mse": (("arm", "iteration"), mse),
             "error_pre": error_pre,
+            "adapt_threshold": threshold,
             "error_post_last": ("arm", np.median(errors[:, -window:], axis=-1)),
-            "trials_to_adapt": ("arm", [trials_to_adapt(errors[k, post], error_pre, window,
-                                                         tolerance) for k in range(len(arms))]),
+            "trials_to_adapt": ("arm", [trials_to_adapt(errors[k, post], threshold, window)
+                                        for k in range(len(arms))]),
             "mean_abs_roll_post_deg": ("arm", abs_roll[:, post].mean((1, 2))),
             "mean_abs_roll_pre_deg": abs_roll[0, n_pre_total - window:n_pre_total].mean(),
             "lift_rate_post": ("arm", stack(lambda t: t["lifted"])[:, post].mean(-1)),
