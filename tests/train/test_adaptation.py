@@ -91,7 +91,8 @@ def test_fig8_data_is_the_mean_and_t_interval_over_seeds(result, second):
     np.testing.assert_allclose(data["model_error"].values, both.mean(0))
     half = stats.t.ppf(0.95, 1) * both.std(0, ddof=1) / np.sqrt(2)
     np.testing.assert_allclose(data["model_error_ci_high"].values, both.mean(0) + half)
-    np.testing.assert_allclose(data["model_error_ci_low"].values, both.mean(0) - half)
+    np.testing.assert_allclose(data["model_error_ci_low"].values,
+                               np.maximum(both.mean(0) - half, 0.0))  # cut at 0
     assert data.attrs["n_seeds"] == 2
     with pytest.raises(ValueError, match="distinct"):
         fig8_data([result, result])

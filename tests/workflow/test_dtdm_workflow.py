@@ -117,3 +117,40 @@ def test_the_beta_image_route_reads_the_same_betas_as_the_table(repo_copy, tiny_
     images = images.sel(roi=table["roi"], condition=table["condition"])
     np.testing.assert_allclose(images.values, table.values, atol=1e-6)
     assert (tmp_path / "results/data/beta_images/manifest.tsv").is_file()
+
+
+def test_the_robot_table_has_three_seeds_per_controller_and_trials_to_adapt(tiny_run, config):
+    table = pd.read_csv(tiny_run / P3 / "tables/robot.csv")
+    seeds = config["dtdm"]["robot"]["adaptation_seeds"]
+    assert len(seeds) >= 3
+    assert (table.groupby("arm")["seed"].nunique() == len(seeds)).all()
+    # NaN exactly for the runs that never came back below their threshold
+    assert (table["adapted"] == table["trials_to_adapt"].notna()).all()
+    adapted = table[table["adapted"]]
+    assert len(adapted) > 0 and (adapted["trials_to_adapt"] >= 0).all()
+    summary = pd.read_csv(tiny_run / P3 / "tables/robot_summary.csv").set_index("arm")
+    counts = table.groupby("arm")["adapted"].agg(["size", "sum"])
+    assert (summary.loc[counts.index, "n_runs"] == counts["size"]).all()
+    assert (summary.loc[counts.index, "n_adapted"] == counts["sum"]).all()
+    means = table.groupby("arm")["mean_abs_roll_post_deg"].mean()
+    np.testing.assert_allclose(summary.loc[means.index, "mean_abs_roll_post_deg_mean"], means,
+                               rtol=1e-5)  # the CSV keeps 6 significant digits
+    assert (summary["mean_abs_roll_post_deg_ci_low"] <= summary["mean_abs_roll_post_deg_mean"]).all()
+
+
+def test_fig8_shows_the_mean_and_interval_over_the_seeds(tiny_run, config):
+    data = read_artifact(tiny_run / P3 / "figures/fig8.nc")
+    assert data.attrs["n_seeds"] == len(config["dtdm"]["robot"]["adaptation_seeds"])
+    low, high = data["abs_roll_ci_low"].values, data["abs_roll_ci_high"].values
+    assert np.isfinite(low).all() and (low <= data["abs_roll_deg"].values + 1e-12).all()
+    assert (high >= data["abs_roll_deg"].values - 1e-12).all() and (high > low).any()
+
+
+def test_stats_table_reports_each_fir_bins_lift_posterior_and_margin(tiny_run, config):
+    table = pd.read_csv(tiny_run / P3 / "tables/stats.csv").set_index(["result", "quantity"])
+    threshold = config["dtdm"]["betas"]["lift_threshold"]
+    for k in range(config["dtdm"]["betas"]["n_fir_bins"]):
+        p, margin = (table.loc[(f"fir_bin_{k}", q), "value"] for q in ("p_lift", "lift_margin"))
+        assert margin == pytest.approx(p - threshold, abs=1e-5)  # 6 significant digits
+        assert table.loc[(f"fir_bin_{k}", "is_lift_bin"), "value"] == float(margin > 0)
+    assert {"ci_low", "ci_high", "within_ci"} <= set(table.columns)

@@ -48,7 +48,7 @@ def test_robot_stage_writes_its_table_with_every_controller(tiny_run):
     import pandas as pd
 
     table = pd.read_csv(tiny_run / "results/p3_dtdm/tables/robot.csv")
-    assert list(table.arm) == ["none", "mse", "dtdm"]
+    assert list(pd.unique(table.arm)) == ["none", "mse", "dtdm"]
     assert (tiny_run / "results/p3_dtdm/figures/fig8.png").is_file()
     assert table.prior_success_centred.between(0, 1).all()
 

@@ -41,7 +41,8 @@ def fig8_data(runs: Sequence[xr.Dataset], confidence_level: float = 0.95) -> xr.
     -------
     xarray.Dataset
         ``model_error``, ``model_error_ci_low``, ``model_error_ci_high`` (arm, trial);
-        ``abs_roll_deg``, ``abs_roll_ci_low``, ``abs_roll_ci_high`` (controller, time); attrs
+        ``abs_roll_deg``, ``abs_roll_ci_low``, ``abs_roll_ci_high`` (controller, time), the
+        lower bounds cut at 0 (both quantities are non-negative); attrs
         ``switch_trial``, ``window``, ``n_seeds``, ``confidence_level``.
     """
     check_runs(runs)
@@ -63,6 +64,8 @@ def fig8_data(runs: Sequence[xr.Dataset], confidence_level: float = 0.95) -> xr.
     roll = np.stack([controllers(ds) for ds in runs])
     e_mean, e_low, e_high, _ = mean_ci(error, confidence_level)
     r_mean, r_low, r_high, _ = mean_ci(roll, confidence_level)
+    # both quantities are >= 0: a t-interval of few seeds reaching below 0 is cut there
+    e_low, r_low = np.maximum(e_low, 0.0), np.maximum(r_low, 0.0)  # NaN (one seed) stays NaN
     time = (first["step"].values + 1) * dt
     return xr.Dataset(
         {"model_error": (("arm", "trial"), e_mean),
@@ -108,7 +111,7 @@ def plot_dtdm_fig8(data: xr.Dataset):
                 label="centre of mass moved")
     top.set_yscale("log")
     top.set_xlabel("trial")
-    top.set_ylabel("model error (standardised state units)")
+    top.set_ylabel("model error (s.d. units)")
     legend_outside(top)
     t = data["time"].values
     for c in data["controller"].values:
