@@ -86,15 +86,13 @@ class StateModel:
 
 
 def _distance_weibull(x: np.ndarray, y: np.ndarray | None = None) -> np.ndarray:
-    """Weibull (shape, scale) of |x_i - y_i| (y None: x against x shifted by one)."""
-    import torch
-
-    from motorloop.analysis.weibull import fit_weibull_torch
+    """Weibull (shape, scale) of |x_i - y_i| (y None: x against x shifted by one), the maximum
+    likelihood fit with location 0 (scipy; the generator sits below the analyses)."""
+    import scipy.stats
 
     d = np.abs(x - (np.roll(x, 1) if y is None else y))
-    with torch.no_grad():
-        k, lam = fit_weibull_torch(torch.as_tensor(d[d > 0], dtype=torch.float64))
-    return np.array([float(k), float(lam)])
+    shape, _, scale = scipy.stats.weibull_min.fit(d[d > 0], floc=0.0)
+    return np.array([shape, scale])
 
 
 def calibrate_state_model(weibull_ideal, weibull_error, floor_deg: float = 1.0,
