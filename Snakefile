@@ -24,6 +24,7 @@ include: "workflow/rules/dtdm_robot.smk"
 include: "workflow/rules/pretrain.smk"
 include: "workflow/rules/musim.smk"
 include: "workflow/rules/musim_reaching.smk"
+include: "workflow/rules/cross_paradigm.smk"
 include: "workflow/rules/report.smk"
 
 
@@ -42,4 +43,5 @@ rule all:
         P1_TARGETS,
         MUSIM_TARGETS,
         MUSIM_REACHING_TARGETS,
+        CROSS_TARGETS,
         list(RUN_SUMMARY.values()),

@@ -189,6 +189,15 @@ figures:
   pca_trajectories:
     n_components: 2
 
+cross_paradigm:
+  # Every model of P1 and P2 on the same recordings with the same metrics (README, "Across
+  # paradigms"): analysis.cca and analysis.dsa as P1 scores, musim.analysis's Procrustes and
+  # ridge settings as P2 scores, beside each recording's split-half ceiling and untrained networks.
+  windows_s: {co: [null, null], cycling: [null, null]}   # s on the recordings' time axes
+  lra_mode: leave_one_condition_out   # LRA R² on held-out conditions
+  untrained_of: sr_dense              # the untrained E/I RNN: this model's initial weights
+  alpha: 0.05                         # Holm over the family pairs of a metric
+
 pretrain:
   # P1 (Bu et al. 2026): E/I RNN controllers of MotorNet's arm26, pretrained on reaching and
   # compared with the monkey recordings. Every model of the stage: motorloop.pretrain.registry.

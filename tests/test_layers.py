@@ -26,7 +26,7 @@ LAYERS = {
     "analysis": 9,
     "train": 10,
     "figures": 11, "compare": 11,
-    "pretrain": 12, "musim": 12, "dtdm": 12,
+    "pretrain": 12, "musim": 12, "dtdm": 12, "cross_paradigm": 12,
     "steps": 13, "cli": 13,
 }
 PAPERS = ("pretrain", "musim", "dtdm")

@@ -134,6 +134,64 @@ def _compare(args) -> dict:
     return {"method": args.method, "a": args.a, "b": args.b, **summary}
 
 
+def _run_config(directory: Path, overlays) -> dict:
+    """The workflow's config as a run in ``directory`` reads it: config.yaml, then each
+    ``--configfile`` overlay (merged as Snakemake merges them), checked with the schema's
+    defaults filled in."""
+    import yaml
+    from snakemake.utils import update_config
+
+    from motorloop.config import check_config, load_schema
+
+    path = directory / "config.yaml"
+    if not path.is_file():
+        raise InputError(path, "file", "not found (--directory: the workflow's directory)")
+    config = yaml.safe_load(path.read_text())
+    for overlay in overlays or []:
+        if not Path(overlay).is_file():
+            raise InputError(overlay, "file", "not found")
+        update_config(config, yaml.safe_load(Path(overlay).read_text()) or {})
+    check_config(config, load_schema(directory / "workflow/schemas/config.schema.yaml"),
+                 set_default=True)
+    return config
+
+
+def _score(args) -> dict:
+    """The cross-paradigm rows a model's activity would add: it against every recording of
+    ``args.task`` in the run's results, with the run's window and metric options."""
+    from motorloop.compare import load_activity
+    from motorloop.cross_paradigm.scores import metric_options, score_on_recording
+    from motorloop.io.artifacts import read_artifact
+
+    directory = Path(args.directory)
+    config = _run_config(directory, args.configfile)
+    rates = load_activity(args.activity)
+    sessions = directory / "results" / "neural" / "sessions"
+    recordings = {path: read_artifact(path) for path in sorted(sessions.glob("*.nc"))}
+    recordings = {path: r for path, r in recordings.items() if r.attrs.get("task") == args.task
+                  and (args.task != "cycling" or  # the recording µSim tracks, as in the run
+                       r.attrs["session"] == config["musim"]["session"])}
+    if not recordings:
+        raise InputError(sessions, "task", f"no recorded {args.task} session (run the workflow "
+                         "first, or give --directory)")
+    window = config["cross_paradigm"]["windows_s"][args.task]
+    options = metric_options(config)
+    rows = []
+    for path, recording in recordings.items():
+        mine = rates
+        if Path(args.activity).suffix == ".npy":  # no time axis: the recording's, by position
+            if rates.sizes["time"] != recording.sizes["time"]:
+                raise InputError(args.activity, "array", f"{rates.sizes['time']} time points; "
+                                 f"{path} has {recording.sizes['time']}")
+            mine = rates.assign_coords(time=recording["time"].values)
+        rows.append({"recording": recording.attrs["session"],
+                     "subject": recording.attrs["subject"], "task": args.task,
+                     "model": args.name, "family": args.family, "paper": "user",
+                     **score_on_recording(mine, recording["rates"], window, options,
+                                          (args.activity, path))})
+    return {"window_s": window, "options": options, "rows": rows}
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="motorloop", description=__doc__)
     commands = parser.add_subparsers(dest="command", required=True)
@@ -156,6 +214,24 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--time-step-s", type=float, default=None,
                          help="time step of .npy inputs (s); default: time in bins")
     compare.set_defaults(run=_compare)
+    score = commands.add_parser(
+        "score", help="score a model's activity against a run's recordings as the cross-paradigm "
+        "table does (CC-AUC, DSA, Procrustes, LRA R²) and print its rows as JSON",
+        description="ACTIVITY is a NetCDF artifact with 'rates' (condition, time, unit) on the "
+        "recordings' time axis, or a .npy array (condition, time, unit) with as many time "
+        "points as the recordings, paired by position. The window and the metric options are "
+        "the run's (config.yaml and the --configfile overlays of --directory).")
+    score.add_argument("activity", help="the model's activity (.nc with 'rates', or .npy)")
+    score.add_argument("--task", choices=["co", "cycling"], default="co",
+                       help="recordings to score against (default: co)")
+    score.add_argument("--directory", default=".",
+                       help="the workflow's directory: config.yaml, results/ (default: .)")
+    score.add_argument("--configfile", action="append", metavar="PROFILE",
+                       help="config overlay of the run (e.g. profiles/tiny.yaml); repeatable")
+    score.add_argument("--name", default="user_model", help="the model column (default: "
+                       "user_model)")
+    score.add_argument("--family", default="user", help="the family column (default: user)")
+    score.set_defaults(run=_score)
     return parser
 
 

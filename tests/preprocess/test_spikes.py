@@ -113,3 +113,23 @@ def test_negative_bin_size_in_config_is_an_input_error_naming_the_key():
     with pytest.raises(InputError, match="preprocess.bin_ms: must be > 0"):
         PreprocessOptions(bin_ms=-30, align_event="move_onset_time",
                           condition_column="trial_type", window_ms=(-500, 500))
+
+
+def test_a_trial_mask_keeps_the_sessions_units_and_averages_only_its_trials(co_nwb, config):
+    from motorloop.cross_paradigm.scores import trial_halves
+    from motorloop.io.nwb import read_nwb_session
+    from motorloop.preprocess.spikes import PreprocessOptions, preprocess_session, usable_trials
+
+    options = PreprocessOptions.from_config(config["preprocess"]["co"])
+    session = read_nwb_session(co_nwb)
+    usable = usable_trials(session, options, "co")
+    whole = preprocess_session(session, options)
+    np.testing.assert_array_equal(preprocess_session(session, options, trials=usable)["rates"],
+                                  whole["rates"])
+    first, _ = trial_halves(session[options.condition_column].values[usable])
+    half = np.zeros_like(usable)
+    half[np.flatnonzero(usable)[first]] = True
+    out = preprocess_session(session, options, trials=half)
+    np.testing.assert_array_equal(out["unit"], whole["unit"])
+    assert int(out["n_trials"].sum()) == int(half.sum()) < int(whole["n_trials"].sum())
+    assert not np.allclose(out["rates"], whole["rates"])

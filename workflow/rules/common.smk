@@ -283,3 +283,66 @@ def musim_reaching_controller(wildcards):
             "snapshots": {"model": REACHING_MODEL, "snapshots": REACHING_SNAPSHOTS},
             "cycling": {"model": "results/p2_musim/models/musim.pt"},
             "random": {}}[wildcards.controller]
+
+
+# Across paradigms (cross_paradigm.smk): the models of both papers scored on each recording.
+CROSS = config["cross_paradigm"]
+# the tasks whose recordings are scored, each with the recordings its papers score
+CROSS_RECORDINGS = {"co": sessions_of("co"), "cycling": [MUSIM["session"]]}
+# P1's model families (ModelSpec.family) as the cross-paradigm table names them
+CROSS_P1_FAMILIES = {"SR": "SR pretrained", "CO": "CO scratch", "DR": "DR"}
+CROSS_ACTIVITY = "results/cross_paradigm/activity"
+
+
+def _cross_models():
+    """Task -> model -> its activity (and P1 behaviour) files, kind, family and paper."""
+    if CROSS["untrained_of"] not in P1_MODELS:
+        raise ValueError(f"config cross_paradigm.untrained_of: {CROSS['untrained_of']!r} is "
+                         f"not a P1 model (models: {', '.join(P1_MODELS)})")
+    co = {name: dict(activity=f"results/p1_pretrain/activity/{name}.nc",
+                     behaviour=f"results/p1_pretrain/behaviour/{name}.nc", kind="ei_rnn",
+                     family=CROSS_P1_FAMILIES[spec.family], paper="P1")
+          for name, spec in P1_MODELS.items() if spec.comparison_task == "co"}
+    co["ei_rnn_untrained"] = dict(activity=f"{CROSS_ACTIVITY}/ei_rnn_untrained.nc",
+                                  behaviour="results/cross_paradigm/behaviour/ei_rnn_untrained.nc",
+                                  kind="ei_rnn", family="untrained", paper="P1")
+    co["musim_reaching"] = dict(activity="results/p2_musim/activity/reaching_reaching.nc",
+                                kind="musim", family="µSim", paper="P2")
+    co["musim_untrained"] = dict(activity="results/p2_musim/activity/reaching_random.nc",
+                                 kind="musim", family="untrained", paper="P2")
+    cycling = {
+        "musim": dict(activity="results/p2_musim/activity/musim.nc", kind="musim",
+                      family="µSim", paper="P2"),
+        "nusim": dict(activity="results/p2_musim/activity/nusim.nc", kind="musim",
+                      family="ηµSim", paper="P2"),
+        "openloop": dict(activity="results/p2_musim/activity/openloop.nc", kind="openloop",
+                         family="open-loop RNN", paper="P2"),
+        "musim_untrained": dict(activity=f"{CROSS_ACTIVITY}/musim_untrained.nc", kind="musim",
+                                family="untrained", paper="P2"),
+        "openloop_untrained": dict(activity=f"{CROSS_ACTIVITY}/openloop_untrained.nc",
+                                   kind="openloop", family="untrained", paper="P2"),
+    }
+    return {"co": co, "cycling": cycling}
+
+
+CROSS_MODELS = _cross_models()
+CROSS_TASK_OF = {session: task for task, sessions in CROSS_RECORDINGS.items()
+                 for session in sessions}
+
+
+def cross_paradigm_inputs(wildcards):
+    """The recording, its NWB file (for the split-half ceiling) and every model scored on it."""
+    models = CROSS_MODELS[CROSS_TASK_OF[wildcards.session]]
+    files = {"recording": f"results/neural/sessions/{wildcards.session}.nc",
+             "nwb": get_nwb(wildcards)}
+    for name, model in models.items():
+        files[f"activity_{name}"] = model["activity"]
+        if "behaviour" in model:
+            files[f"behaviour_{name}"] = model["behaviour"]
+    return files
+
+
+def cross_paradigm_models(wildcards):
+    """Kind, family and paper of each model scored on the recording."""
+    return {name: {k: model[k] for k in ("kind", "family", "paper")}
+            for name, model in CROSS_MODELS[CROSS_TASK_OF[wildcards.session]].items()}

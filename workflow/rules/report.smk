@@ -12,6 +12,7 @@ STAGE_NAMES = {
     "pretrain": "P1 pretraining",
     "musim": "P2 µSim",
     "musim_reaching": "P2 µSim",
+    "cross_paradigm": "across paradigms",
 }
 STAGE_OF_RULE = {
     r.name: STAGE_NAMES[Path(r.snakefile).stem]

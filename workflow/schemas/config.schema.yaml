@@ -338,6 +338,52 @@ properties:
         description: PCA trajectories of each recorded session's condition averages
         properties:
           n_components: {type: integer, minimum: 2, default: 2, description: leading PCs drawn}
+  cross_paradigm:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >-
+      One table across P1 and P2 (results/cross_paradigm): every model of both papers on the
+      recordings its paper scores, with CCA (analysis.cca), DSA (analysis.dsa), Procrustes and
+      ridge LRA (musim.analysis), beside each recording's split-half ceiling and the untrained
+      networks
+    properties:
+      windows_s:
+        type: object
+        additionalProperties: false
+        default: {}
+        description: >-
+          per recorded task, the time window of every row on its recordings, [start, stop] in s
+          on the recording's time axis (null = its first / last time point)
+        properties:
+          co:
+            type: array
+            items: {type: [number, "null"]}
+            minItems: 2
+            maxItems: 2
+            default: [null, null]
+            description: centre-out recordings (aligned to movement onset)
+          cycling:
+            type: array
+            items: {type: [number, "null"]}
+            minItems: 2
+            maxItems: 2
+            default: [null, null]
+            description: the cycling recording that µSim tracks (musim.session)
+      lra_mode:
+        enum: [leave_one_condition_out, per_condition]
+        default: leave_one_condition_out
+        description: ridge LRA scored on held-out conditions, or fitted and scored per condition
+      untrained_of:
+        type: string
+        default: sr_dense
+        description: the P1 model whose initial weights (its own seed) give the untrained E/I RNN
+      alpha:
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        default: 0.05
+        description: Holm's family-wise error rate over the family pairs of a metric
   pretrain:
     type: object
     additionalProperties: false

@@ -178,8 +178,9 @@ class PreprocessOptions:
                              "an open window (stop null) needs n_reaches (RTT crop to shortest)")
 
 
-def _usable_trials(ds: xr.Dataset, opt: PreprocessOptions, source: str) -> np.ndarray:
-    """Trials to use; every exclusion is logged with its reason and count."""
+def usable_trials(ds: xr.Dataset, opt: PreprocessOptions, source: str) -> np.ndarray:
+    """Trials to use (a mask over ``trial``); every exclusion is logged with its reason and
+    count."""
     align = ds[opt.align_event].values.astype(float)
     keep = np.ones(ds.sizes["trial"], dtype=bool)
     reasons = {f"{opt.align_event} is NaN": ~np.isfinite(align)}
@@ -198,8 +199,12 @@ def _usable_trials(ds: xr.Dataset, opt: PreprocessOptions, source: str) -> np.nd
     return keep
 
 
-def preprocess_session(ds: xr.Dataset, opt: PreprocessOptions) -> xr.Dataset:
+def preprocess_session(ds: xr.Dataset, opt: PreprocessOptions,
+                       trials: np.ndarray | None = None) -> xr.Dataset:
     """Preprocess one session into condition-averaged rates (condition, time, unit).
+
+    ``trials`` (a mask over ``trial``) restricts the session to some of its usable trials (the
+    split halves of a noise ceiling); the units kept are still those of the whole session.
 
     Returns a Dataset with ``rates`` (condition, time, unit), the behaviour series named in
     ``opt.behavior`` averaged the same way (condition, time, channel), per-condition trial counts,
@@ -207,7 +212,9 @@ def preprocess_session(ds: xr.Dataset, opt: PreprocessOptions) -> xr.Dataset:
     """
     source = ds.attrs.get("source", "session")
     bin_s = opt.bin_ms / 1e3
-    keep = _usable_trials(ds, opt, source)
+    keep = usable_trials(ds, opt, source)
+    if trials is not None:
+        keep &= np.asarray(trials, dtype=bool)
     align = ds[opt.align_event].values.astype(float)[keep]
     labels = ds[opt.condition_column].values[keep]
     start_s = opt.window_ms[0] / 1e3

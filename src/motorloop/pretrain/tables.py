@@ -397,16 +397,23 @@ def with_training(table: xr.Dataset, dim: str, rows: Mapping[str, Sequence[str]]
             raise ValueError(f"row {row}: its models {list(names)} trained for different "
                              f"budgets (batches, trials per batch) {sorted(budgets)}")
         (batches, trials), = budgets
-        errors = np.concatenate([
-            b["endpoint_error"].values[b["test_set"].values == b.attrs["own_test_set"]]
-            for b in (behaviours[n] for n in names)])
         columns["batches"].append(batches)
         columns["trials_per_batch"].append(trials)
-        columns["endpoint_error_cm"].append(100 * float(np.median(errors)))
+        columns["endpoint_error_cm"].append(own_endpoint_error_cm([behaviours[n] for n in names]))
     out = table.assign({name: (dim, values) for name, values in columns.items()})
     out["endpoint_error_cm"].attrs["description"] = (
         "median endpoint error (cm) of the row's models on their own task's test set")
     return out
+
+
+def own_endpoint_error_cm(behaviours: Sequence[xr.Dataset]) -> float:
+    """Median endpoint error (cm) of models on their own task's test set (attribute
+    ``own_test_set``), noise-free reaches of :func:`~motorloop.pretrain.evaluation.
+    behaviour_on_test_sets`."""
+    errors = np.concatenate([
+        b["endpoint_error"].values[b["test_set"].values == b.attrs["own_test_set"]]
+        for b in behaviours])
+    return 100 * float(np.median(errors))
 
 
 def _family_scores(comparisons: Comparisons) -> dict[str, list[float]]:

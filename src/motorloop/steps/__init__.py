@@ -19,14 +19,14 @@ from types import ModuleType
 from threadpoolctl import threadpool_limits
 
 from motorloop.errors import InputError
-from motorloop.steps import (data, dtdm, dtdm_robot, musim, musim_ablation, musim_dynamics,
-                             musim_openloop, musim_reaching, musim_variants, neural, pretrain,
-                             report)
+from motorloop.steps import (cross_paradigm, data, dtdm, dtdm_robot, musim, musim_ablation,
+                             musim_dynamics, musim_openloop, musim_reaching, musim_variants,
+                             neural, pretrain, report)
 
 log = logging.getLogger("motorloop")
 STAGES: tuple[ModuleType, ...] = (data, neural, pretrain, musim, musim_openloop, musim_variants,
                                   musim_dynamics, musim_ablation, musim_reaching, dtdm,
-                                  dtdm_robot, report)
+                                  dtdm_robot, cross_paradigm, report)
 
 
 def _steps() -> dict:

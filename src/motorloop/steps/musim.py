@@ -131,17 +131,28 @@ def train_musim(inputs, outputs, params):
 def simulate_musim(inputs, outputs, params):
     """The trained controller (deterministic) on every recorded speed: RNN rates, hand paths,
     excitations, in the recordings' (condition, time, unit) schema."""
+    from motorloop.musim.environments import check_observation
+
+    def trained(env):
+        policy = read_policy(inputs.model)
+        check_observation(policy, env, inputs.model)
+        return policy
+
+    simulate_on_recordings(inputs, outputs, params, trained)
+
+
+def simulate_on_recordings(inputs, outputs, params, policy_for) -> None:
+    """A controller (``policy_for(env)``) on every recorded speed, deterministic, written in
+    the recordings' schema with the speeds, splits and the sensory delay."""
     from motorloop.musim.cycling import condition_speeds, speed_splits
-    from motorloop.musim.environments import check_observation, recorded_env
+    from motorloop.musim.environments import recorded_env
     from motorloop.train.musim_rollout import kinematic_mse, simulate
 
     recordings = read_recordings(inputs.recordings)
     speeds = condition_speeds(recordings, params["task"], inputs.recordings)
     splits = speed_splits(speeds, params["task"]["train_speeds"])
     env = recorded_env(recordings, speeds, params["env"], inputs.recordings)
-    policy = read_policy(inputs.model)
-    check_observation(policy, env, inputs.model)
-    sim = simulate(policy, env, seed=params["seed"])
+    sim = simulate(policy_for(env), env, seed=params["seed"])
     ds = activity_dataset(sim, recordings, speeds, splits, params["env"])
     ds.attrs.update(model=params["controller"], session=params["controller"], subject="model",
                     task="cycling", recordings=params["session"], delay_steps=env.delay_steps,

@@ -19,7 +19,7 @@ from motorloop.musim.activity import check_finite
 from motorloop.steps._common import attrs_for
 from motorloop.steps._musim import regular_time_step
 
-__all__ = ["train_openloop"]  # the steps, one per rule
+__all__ = ["simulate_untrained_openloop", "train_openloop"]  # the steps, one per rule
 
 log = logging.getLogger("motorloop")
 
@@ -56,14 +56,37 @@ def _activity(recordings: xr.Dataset, emg: np.ndarray, rates: np.ndarray, r2: np
 def train_openloop(inputs, outputs, params):
     """Fit the open-loop RNN (speed -> EMG) on the training speeds; its rates and EMG on every
     recorded speed, with the EMG fit (R²) per speed."""
-    from motorloop.musim.cycling import SPLITS, condition_speeds, speed_splits
-    from motorloop.train.openloop import (
-        OpenLoopSettings,
-        emg_r2,
-        fit_openloop,
-        run_openloop,
-        save_openloop,
-    )
+    from motorloop.musim.cycling import SPLITS
+    from motorloop.train.openloop import fit_openloop, save_openloop
+
+    recordings, dt_s, speeds, splits, settings = _openloop_setting(inputs, params)
+    emg = recordings[_EMG].values
+    model, curves = fit_openloop(speeds, emg, splits, dt_s, settings, SPLITS)
+    ds = _run(model, recordings, speeds, splits, "openloop", params)
+    save_openloop(outputs.model, model, settings, curves,
+                  {"session": params["session"], "speeds_hz": speeds.tolist(),
+                   "splits": list(splits), "emg_r2": ds["emg_r2"].values.tolist()})
+    write_artifact(ds, outputs.activity, attrs_for("train_openloop", params, inputs))
+    _log_fit(ds, speeds, splits)
+
+
+def simulate_untrained_openloop(inputs, outputs, params):
+    """The open-loop RNN with its initial weights (``musim.openloop.seed``) on every recorded
+    speed: the untrained network of its architecture (``results/cross_paradigm``)."""
+    from motorloop.train.openloop import OpenLoopRNN
+
+    recordings, dt_s, speeds, splits, settings = _openloop_setting(inputs, params)
+    model = OpenLoopRNN(1, settings.n_hidden, recordings[_EMG].shape[2], settings.alpha(dt_s),
+                        settings.gain, settings.seed)
+    ds = _run(model, recordings, speeds, splits, "openloop_untrained", params)
+    write_artifact(ds, outputs[0], attrs_for("simulate_untrained_openloop", params, inputs))
+    _log_fit(ds, speeds, splits)
+
+
+def _openloop_setting(inputs, params):
+    """The EMG recordings, their time step, speeds and splits, and the network's settings."""
+    from motorloop.musim.cycling import condition_speeds, speed_splits
+    from motorloop.train.openloop import OpenLoopSettings
 
     recordings = _emg_recordings(inputs.recordings)
     dt_s = regular_time_step(recordings, inputs.recordings)
@@ -74,17 +97,25 @@ def train_openloop(inputs, outputs, params):
         settings.alpha(dt_s)
     except ValueError as exc:  # tau shorter than the recordings' bin
         raise InputError("config", "musim.openloop.tau_ms", str(exc)) from exc
+    return recordings, dt_s, speeds, splits, settings
+
+
+def _run(model, recordings, speeds, splits, name: str, params) -> xr.Dataset:
+    """The network on every speed, with its EMG fit, in the µSim activity schema."""
+    from motorloop.train.openloop import emg_r2, run_openloop
+
     emg = recordings[_EMG].values
-    model, curves = fit_openloop(speeds, emg, splits, dt_s, settings, SPLITS)
     predicted, rates = run_openloop(model, speeds, emg.shape[1])
-    r2 = emg_r2(predicted, emg)
-    ds = _activity(recordings, predicted, rates, r2, speeds, splits)
-    ds.attrs.update(model="openloop", session="openloop", subject="model", task="cycling",
+    ds = _activity(recordings, predicted, rates, emg_r2(predicted, emg), speeds, splits)
+    ds.attrs.update(model=name, session=name, subject="model", task="cycling",
                     recordings=params["session"])
-    save_openloop(outputs.model, model, settings, curves,
-                  {"session": params["session"], "speeds_hz": speeds.tolist(),
-                   "splits": list(splits), "emg_r2": r2.tolist()})
-    write_artifact(ds, outputs.activity, attrs_for("train_openloop", params, inputs))
+    return ds
+
+
+def _log_fit(ds: xr.Dataset, speeds, splits) -> None:
+    from motorloop.musim.cycling import SPLITS
+
+    r2 = ds["emg_r2"].values
     log.info("EMG R² per speed %s", {f"{s:g} Hz ({split})": round(float(v), 4)
                                     for s, split, v in zip(speeds, splits, r2)})
     for split in [s for s in SPLITS if s in splits]:
