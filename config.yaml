@@ -309,6 +309,10 @@ pretrain:
   # Holm's family-wise error rate (P1 §2.3.5), and the flags of decisions whose bootstrap p
   # lies within near_alpha_se Monte-Carlo standard errors of it (tables: near_alpha)
   statistics: {alpha: 0.05, near_alpha_se: 2.0}
+  # activity statistics of every model and recorded session (tables/activity_stats.csv; our
+  # thresholds, not the paper's): silent below 1 % of the largest unit sd; saturated when half
+  # the samples have |state| >= 0.9
+  activity_stats: {silent_relative_sd: 0.01, saturation_level: 0.9, saturated_time_fraction: 0.5}
   evaluation:
     n_random: 200               # held-out random reaches
     cartesian_spacing_m: 0.1

@@ -1,4 +1,5 @@
-"""P1 Fig. 4's CC-AUC bars carry Table 3's bootstrap CIs (motorloop.pretrain.figures.fig4_data)."""
+"""P1 Fig. 4's CC-AUC bars carry Table 3's bootstrap CIs and its activity panel the activity
+statistics table's rows (motorloop.pretrain.figures.fig4_data)."""
 
 import numpy as np
 import pandas as pd
@@ -7,7 +8,7 @@ import xarray as xr
 
 from motorloop.pretrain.figures import fig4_data, plot_fig4
 from motorloop.figures.style import layout_problems
-from motorloop.pretrain.tables import table3_block
+from motorloop.pretrain.tables import activity_table, table3_block
 
 SESSIONS = {"C": ["C_co_1", "C_co_2", "C_co_3"], "M": ["M_co_1", "M_co_2", "M_co_3", "M_co_4"]}
 BOOTSTRAP = {"n_boot": 500, "confidence_level": 0.9, "seed": 3}
@@ -44,6 +45,24 @@ def _activity_and_jpca(rng, n_cond=4):
     return activity, jpca
 
 
+def _activity_stats(seed):
+    """The activity table (make_activity_stats's code) of the two models, the CO sessions and an
+    RTT session that the panel must leave out."""
+    rng = np.random.default_rng(seed)
+    rates = lambda: (("condition", "time", "unit"), rng.normal(size=(4, 12, 10)).cumsum(1))
+    models = {m: xr.Dataset({"rates": rates(), "unit_mean": ("unit", np.zeros(10))},
+                            attrs={"model": m, "family": m[:2].upper(), "task": "co",
+                                   "subject": "model"}) for m in ("co_single", "sr_dense")}
+    sessions = {s: xr.Dataset({"rates": rates()}, attrs={"session": s, "subject": s[0],
+                                                         "task": "co"})
+                for names in SESSIONS.values() for s in names}
+    sessions["M_rtt"] = xr.Dataset({"rates": rates()},
+                                   attrs={"session": "M_rtt", "subject": "M", "task": "rtt"})
+    options = {"silent_relative_sd": 0.01, "saturation_level": 0.9,
+               "saturated_time_fraction": 0.5}
+    return activity_table({**models, **sessions}, options, n_pcs=3)
+
+
 def _table3_and_inputs(seed, reverse=False):
     """Comparisons, monkey rows, a Table 3 built by make_table3's code (monkeys and rows reversed
     when ``reverse``, to differ from the figure's order), and SR Dense's activity and jPCA."""
@@ -68,7 +87,8 @@ def _table3_and_inputs(seed, reverse=False):
 def test_fig4_auc_bars_are_table_3s_rows():
     comparisons, monkey, table3, activity, jpca = _table3_and_inputs(0, reverse=True)
 
-    data = fig4_data(_behaviour(), activity, jpca, comparisons, monkey, table3)
+    data = fig4_data(_behaviour(), activity, jpca, comparisons, monkey, table3,
+                     _activity_stats(0))
 
     for subject in SESSIONS:
         for ours, theirs in (("auc_mean", "mean"), ("auc_ci_low", "ci_low"),
@@ -88,4 +108,28 @@ def test_fig4_names_a_row_missing_from_table_3():
 
     with pytest.raises(ValueError, match="table3: no row 'co_single'"):
         fig4_data(_behaviour(), activity, jpca, comparisons, monkey,
-                  table3.drop_sel(model="co_single"))
+                  table3.drop_sel(model="co_single"), _activity_stats(1))
+
+
+def test_fig4_activity_panel_shows_the_table_3_models_and_the_co_sessions():
+    comparisons, monkey, table3, activity, jpca = _table3_and_inputs(2)
+    stats = _activity_stats(2)
+
+    data = fig4_data(_behaviour(), activity, jpca, comparisons, monkey, table3, stats)
+
+    co_sessions = [s for names in SESSIONS.values() for s in names]
+    assert list(data.stats_source.values) == [*comparisons, *co_sessions]
+    np.testing.assert_array_equal(data["stats_is_model"].values,
+                                  [True] * len(comparisons) + [False] * len(co_sessions))
+    for var in ("roughness", "top3_variance"):
+        np.testing.assert_array_equal(data[f"stats_{var}"].values,
+                                      stats[var].sel(source=data.stats_source.values).values)
+    assert layout_problems(plot_fig4(data)) == []
+
+
+def test_fig4_names_a_model_missing_from_the_activity_table():
+    comparisons, monkey, table3, activity, jpca = _table3_and_inputs(3)
+
+    with pytest.raises(ValueError, match="activity_stats: no row 'sr_dense'"):
+        fig4_data(_behaviour(), activity, jpca, comparisons, monkey, table3,
+                  _activity_stats(3).drop_sel(source="sr_dense"))

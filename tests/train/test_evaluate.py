@@ -36,6 +36,16 @@ def test_activity_has_the_recorded_data_schema(co_activity):
     assert (ds["unit_type"].values == "E").sum() == 80
 
 
+def test_activity_keeps_the_unit_means_it_removed(co_activity):
+    raw = activity(build_controller(seed=0), CO, CO_TIMING, mean_centre=False)
+
+    np.testing.assert_allclose(co_activity["rates"] + co_activity["unit_mean"], raw["rates"],
+                               atol=1e-6)
+    np.testing.assert_allclose(co_activity["unit_mean"], raw["rates"].mean(("condition", "time")),
+                               atol=1e-6)
+    np.testing.assert_array_equal(raw["unit_mean"], 0.0)
+
+
 def test_model_activity_goes_through_the_cca_code_unchanged(co_activity):
     rng = np.random.default_rng(0)
     monkey = xr.DataArray(rng.normal(size=(8, 100, 40)), dims=("condition", "time", "unit"))

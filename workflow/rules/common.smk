@@ -174,6 +174,13 @@ def pretrain_comparison_sessions(wildcards):
     return expand("results/neural/sessions/{session}.nc", session=sessions_of(task))
 
 
+def pretrain_recorded_sessions(wildcards):
+    """Every recorded session of the tasks the P1 models are compared on."""
+    tasks = sorted({spec.comparison_task for spec in P1_MODELS.values()})
+    return expand("results/neural/sessions/{session}.nc",
+                  session=[s for task in tasks for s in sessions_of(task)])
+
+
 def pretrain_comparison(models, method):
     return expand("results/p1_pretrain/comparisons/{model}_{method}.nc", model=models,
                   method=method)

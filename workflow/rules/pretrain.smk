@@ -247,6 +247,29 @@ rule make_dr_table:
         RUN_STEP
 
 
+rule make_activity_stats:
+    input:
+        models=expand("results/p1_pretrain/activity/{model}.nc", model=P1_MODELS),
+        sessions=pretrain_recorded_sessions,
+    output:
+        csv=report("results/p1_pretrain/tables/activity_stats.csv",
+                   caption="../report/pretrain_activity_stats.rst", category=P1_CATEGORY,
+                   subcategory="Tables", labels={"table": "activity_stats"}),
+        nc="results/p1_pretrain/tables/activity_stats.nc",
+    log:
+        "results/logs/make_activity_stats/activity_stats.log",
+    benchmark:
+        "results/benchmarks/make_activity_stats/activity_stats.tsv",
+    params:
+        options=P1["activity_stats"],
+        n_pcs=config["analysis"]["cca"]["n_components"],
+        code=code_version("make_activity_stats"),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
 rule make_reverse_table:
     input:
         dsa=pretrain_comparison(sum(reverse_transfer_models().values(), []), "dsa"),
@@ -295,6 +318,7 @@ rule plot_pretrain_fig4:
         comparisons=pretrain_comparison(table3_models(P1), "cca"),
         monkey_pairs="results/neural/analysis/cca_pairs.nc",
         table3="results/p1_pretrain/tables/table3.nc",
+        activity_stats="results/p1_pretrain/tables/activity_stats.nc",
     output:
         **pretrain_figure("fig4"),
     log:
@@ -368,6 +392,6 @@ P1_TARGETS = [
     *expand("results/p1_pretrain/figures/fig{n}.png", n=range(3, 8)),
     *expand("results/p1_pretrain/tables/{table}.csv",
             table=["table3", "table4", "dsa_co", "dsa_co_pairs", "dr_dsa", "families",
-                   "families_pairs", "reverse_transfer"]),
+                   "families_pairs", "reverse_transfer", "activity_stats"]),
     *expand("results/p1_pretrain/behaviour/{model}.nc", model=P1_MODELS),
 ]

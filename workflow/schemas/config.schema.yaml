@@ -490,6 +490,15 @@ properties:
         properties:
           alpha: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.05, description: "family-wise error rate of the Holm corrections (P1 0.05), and the level the near_alpha flags refer to"}
           near_alpha_se: {type: number, minimum: 0, default: 2.0, description: "a decision is flagged near_alpha when its bootstrap p lies within this many Monte-Carlo standard errors of alpha (another seed could flip it)"}
+      activity_stats:
+        type: object
+        additionalProperties: false
+        description: "activity statistics of every model and recorded session (results/p1_pretrain/tables/activity_stats.csv; motorloop.analysis.activity_stats); not in the paper"
+        default: {silent_relative_sd: 0.01, saturation_level: 0.9, saturated_time_fraction: 0.5}
+        properties:
+          silent_relative_sd: {type: number, minimum: 0, maximum: 1, default: 0.01, description: "a unit is silent when its sd over conditions and times is below this fraction of the largest unit's"}
+          saturation_level: {type: number, exclusiveMinimum: 0, default: 0.9, description: "|state| counted as saturated (a tanh unit's state is bounded by 1)"}
+          saturated_time_fraction: {type: number, exclusiveMinimum: 0, maximum: 1, default: 0.5, description: "a unit is saturated when it spends at least this fraction of its samples at |state| >= saturation_level"}
       evaluation:
         type: object
         additionalProperties: false

@@ -183,11 +183,30 @@ def _table3_auc(table3: xr.Dataset, rows: list[str]) -> xr.Dataset:
     return table.rename(mean="auc_mean", ci_low="auc_ci_low", ci_high="auc_ci_high")
 
 
+def _activity_stats(stats: xr.Dataset, models: list[str]) -> xr.Dataset:
+    """Roughness and top-3 PC variance of ``models`` and of every recorded CO session, from
+    the activity statistics table (``make_activity_stats``)."""
+    missing = sorted(set(models) - set(stats["source"].values))
+    if missing:
+        raise ValueError(f"activity_stats: no row {missing[0]!r}")
+    sessions = [str(s) for s, kind, task in zip(stats["source"].values, stats["kind"].values,
+                                                stats["task"].values)
+                if kind == "session" and task == "co"]
+    rows = stats[["roughness", "top3_variance", "group"]].sel(source=[*models, *sessions])
+    rows = rows.rename(source="stats_source", roughness="stats_roughness",
+                       top3_variance="stats_top3_variance", group="stats_group")
+    rows["stats_is_model"] = ("stats_source", np.array([True] * len(models)
+                                                       + [False] * len(sessions)))
+    rows.attrs = {}
+    return rows
+
+
 def fig4_data(behaviour: xr.Dataset, activity: xr.Dataset, jpca: xr.Dataset,
               comparisons: dict[str, xr.Dataset], monkey_auc: dict[str, np.ndarray],
-              table3: xr.Dataset) -> xr.Dataset:
+              table3: xr.Dataset, activity_stats: xr.Dataset) -> xr.Dataset:
     """CO zero-shot reaches and single units of SR Dense, its top jPC plane, CCA curves and
-    AUCs of the Table 3 models, and Table 3's CC-AUC means with their bootstrap CIs.
+    AUCs of the Table 3 models, Table 3's CC-AUC means with their bootstrap CIs, and the
+    activity statistics of the Table 3 models beside the recorded CO sessions'.
 
     Parameters
     ----------
@@ -203,13 +222,17 @@ def fig4_data(behaviour: xr.Dataset, activity: xr.Dataset, jpca: xr.Dataset,
     table3 : xarray.Dataset
         Table 3's artifact (``make_table3``): its ``mean``, ``ci_low`` and ``ci_high``
         (monkey, model) are the bars and their CIs.
+    activity_stats : xarray.Dataset
+        The activity statistics table (``make_activity_stats``) over ``source``.
 
     Returns
     -------
     xarray.Dataset
         Paths (``co_*``), ``unit_rates``, ``jpc_projection``, ``jpc_variance``, ``cc_curve``,
         ``auc`` (model, session_index), ``monkey_auc`` (subject, session_index_monkey) and
-        ``auc_mean``, ``auc_ci_low``, ``auc_ci_high`` (subject, table_row).
+        ``auc_mean``, ``auc_ci_low``, ``auc_ci_high`` (subject, table_row), and
+        ``stats_roughness``, ``stats_top3_variance``, ``stats_group``, ``stats_is_model``
+        (stats_source: the Table 3 models, then the CO sessions).
     """
     co = _paths(_test_set(behaviour, "co"))
     co = co.assign_coords(condition=np.arange(co.sizes["condition"]))
@@ -218,6 +241,7 @@ def fig4_data(behaviour: xr.Dataset, activity: xr.Dataset, jpca: xr.Dataset,
     cc = _cc_summary(comparisons)
     subjects = sorted(monkey_auc)
     table = _table3_auc(table3, ["monkey", *comparisons]).sel(subject=subjects)
+    stats = _activity_stats(activity_stats, list(comparisons))
     return xr.Dataset({
         **{f"co_{k}": v for k, v in co.data_vars.items()},
         "unit_rates": (("condition_co", "time", "example_unit"),
@@ -229,17 +253,19 @@ def fig4_data(behaviour: xr.Dataset, activity: xr.Dataset, jpca: xr.Dataset,
         "monkey_auc": (("subject", "session_index_monkey"),
                        _padded([monkey_auc[s] for s in subjects])),
         **table.data_vars,
+        **stats.data_vars,
     }, coords={"time": rates["time"].values, "jpc_time": jpca["time"].values,
                "example_unit": units, "model": cc.model.values, "cc": cc.cc.values,
                "subject": subjects, "plane_axis": jpca["plane_axis"].values,
-               "table_row": table.table_row.values}).rename({"condition": "co_condition"})
+               "table_row": table.table_row.values,
+               "stats_source": stats.stats_source.values}).rename({"condition": "co_condition"})
 
 
 @styled
 def plot_fig4(data: xr.Dataset):
     """Fig. 4: CO zero-shot reaches, unit profiles and jPCA rotations of SR Dense (top); CCA
-    curves and Table 3's CC-AUCs with their bootstrap CIs (bottom)."""
-    fig, (top, bottom) = banded_figure([(1, 3), (1, 2)], panel_size=(3.2, 2.6))
+    curves, Table 3's CC-AUCs with their bootstrap CIs and the activity statistics (bottom)."""
+    fig, (top, bottom) = banded_figure([(1, 3), (1, 3)], panel_size=(3.2, 2.6))
     _draw_paths(top[0, 0], data, prefix="co_")
     top[0, 0].set_title("CO zero-shot (SR Dense)")
     t = data.time.values
@@ -273,7 +299,30 @@ def plot_fig4(data: xr.Dataset):
     grouped_bars(bottom[0, 1], data["auc_mean"].transpose("table_row", "subject").values,
                  labels, [f"monkey {s}" for s in data.subject.values],
                  f"CC-AUC, mean and {100 * level:g} % CI", errors=ci)
+    _draw_activity_stats(bottom[0, 2], data)
     return fig
+
+
+def _draw_activity_stats(ax, data):
+    """Roughness against top-3 PC variance: each Table 3 model (labelled) beside the recorded
+    CO sessions (grey, one marker per subject), so that a reader sees whether a model's
+    activity looks like the recordings' before reading its CC-AUC or DSA."""
+    is_model = data["stats_is_model"].values.astype(bool)
+    x, y = data["stats_roughness"].values, data["stats_top3_variance"].values
+    groups = data["stats_group"].values.astype(str)
+    markers = dict(zip(sorted(set(groups[~is_model])), "sD^vP*X"))
+    for subject, marker in markers.items():
+        sel = ~is_model & (groups == subject)
+        ax.plot(x[sel], y[sel], marker, ls="none", ms=4, color=REFERENCE_COLOUR,
+                label=f"session {subject}")
+    colours = index_colours(int(is_model.sum()), "tab10")
+    for (name, xi, yi), colour in zip(zip(data.stats_source.values[is_model], x[is_model],
+                                          y[is_model]), colours):
+        ax.plot(xi, yi, "o", ms=4, color=colour, label=str(name))
+    ax.set_xlabel("roughness (mean sq. bin change / variance)")
+    ax.set_ylabel("variance in top 3 PCs")
+    ax.set_title("activity vs recordings")
+    legend_outside(ax)
 
 
 # ----------------------------------------------------------------------------------- Fig 5

@@ -542,3 +542,63 @@ def reverse_table(comparisons: Mapping[str, Comparisons],
                              "sd": float(np.std(scores, ddof=1)) if scores.size > 1 else np.nan,
                              "n_sessions": int(scores.size)})
     return xr.Dataset.from_dataframe(pd.DataFrame(rows).set_index(["model", "monkey", "method"]))
+
+
+def activity_table(activities: Mapping[str, xr.Dataset], options: Mapping,
+                   n_pcs: int) -> xr.Dataset:
+    """Activity statistics of every model and every recorded session (issue 22): does a
+    model's activity look like the brain's before its CCA or DSA score is read?
+
+    Parameters
+    ----------
+    activities : mapping
+        Source (the file, named by errors) -> an activity artifact: a model's
+        (``simulate_activity``: attributes ``model``, ``family``, ``task``; ``unit_mean``) or a
+        recorded session's (``preprocess_session``: attributes ``session``, ``subject``,
+        ``task``).
+    options : mapping
+        ``pretrain.activity_stats``: ``silent_relative_sd``, ``saturation_level``,
+        ``saturated_time_fraction`` (:func:`motorloop.analysis.activity_stats.activity_stats`).
+    n_pcs : int
+        PCA spectrum columns ``pc1_variance`` ... (the CCA's PCs); NaN past a dataset's units.
+
+    Returns
+    -------
+    xarray.Dataset
+        Over ``source`` (model or session name): ``kind`` (model or session), ``task``,
+        ``group`` (a model's family, a session's subject), ``roughness``, ``top3_variance``,
+        ``pc<k>_variance``, ``min``, ``max``, ``dynamic_range``, ``median_unit_range``,
+        ``silent_fraction``, ``saturated_fraction`` (NaN for recordings), ``n_units``.
+
+    Raises
+    ------
+    InputError
+        Naming the source whose activity cannot be summarised, or a name given twice.
+    """
+    from motorloop.analysis.activity_stats import activity_stats
+
+    rows = {}
+    for source, ds in activities.items():
+        is_model = ds.attrs.get("subject") == "model"
+        name = ds.attrs.get("model" if is_model else "session")
+        if not name:
+            raise InputError(source, "attrs", "no 'model' or 'session' attribute")
+        if name in rows:
+            raise InputError(source, "attrs", f"{name!r} appears twice")
+        try:
+            stats = activity_stats(ds["rates"], ds["unit_mean"] if "unit_mean" in ds else None,
+                                   silent_relative_sd=options["silent_relative_sd"],
+                                   saturation_level=options["saturation_level"],
+                                   saturated_time_fraction=options["saturated_time_fraction"])
+        except ValueError as exc:
+            raise InputError(source, "rates", str(exc)) from exc
+        spectrum = stats["explained_variance_ratio"].values
+        row = {"kind": "model" if is_model else "session", "task": ds.attrs.get("task", ""),
+               "group": ds.attrs.get("family" if is_model else "subject", "")}
+        row.update({k: stats[k].item() for k in stats.data_vars if k != "explained_variance_ratio"})
+        row.update({f"pc{k + 1}_variance": float(spectrum[k]) if k < spectrum.size else np.nan
+                    for k in range(n_pcs)})
+        rows[name] = row
+    table = pd.DataFrame.from_dict(rows, orient="index")
+    table.index.name = "source"
+    return xr.Dataset.from_dataframe(table)

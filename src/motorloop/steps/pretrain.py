@@ -26,6 +26,7 @@ from motorloop.pretrain.registry import ModelSpec
 __all__ = [
     "compare_model_monkey",
     "evaluate_behaviour",
+    "make_activity_stats",
     "make_dr_table",
     "make_dsa_co_table",
     "make_family_table",
@@ -297,6 +298,18 @@ def make_dr_table(inputs, outputs, params):
     log.info("DR:\n%s", table.to_dataframe())
 
 
+def make_activity_stats(inputs, outputs, params):
+    """Activity statistics of every model and every recorded session: roughness, PCA spectrum,
+    dynamic range, silent and saturated units (issue 22)."""
+    from motorloop.pretrain.tables import activity_table
+
+    activities = {path: _activity(path) for path in [*inputs.models, *inputs.sessions]}
+    table = activity_table(activities, params["options"], params["n_pcs"])
+    write_table(table, outputs.csv, outputs.nc, attrs_for("make_activity_stats", params, inputs))
+    log.info("activity statistics:\n%s", table[["kind", "roughness", "top3_variance",
+                                                 "dynamic_range"]].to_dataframe())
+
+
 def make_reverse_table(inputs, outputs, params):
     """Reverse transfer on the CO recordings (P1 §3.4), per model and monkey."""
     from motorloop.pretrain.tables import reverse_table
@@ -345,7 +358,10 @@ def plot_pretrain_fig4(inputs, outputs, params):
                      _comparisons(inputs.comparisons), monkey,
                      read_artifact(inputs.table3, dims={v: ("monkey", "model") for v in
                                                         ("mean", "ci_low", "ci_high")},
-                                   attrs=("confidence_level",)))
+                                   attrs=("confidence_level",)),
+                     read_artifact(inputs.activity_stats,
+                                   dims={v: ("source",) for v in ("roughness", "top3_variance",
+                                                                  "kind", "task", "group")}))
     _draw(plot_fig4, data, outputs, params, inputs)
 
 

@@ -149,13 +149,16 @@ def activity(controller: Controller, conditions: Conditions, timing: Timing, see
     onset : {"speed", "go"}
         Align to kinematic movement onset (:func:`movement_onset`) or to the GO step.
     mean_centre : bool
-        Subtract each unit's mean over conditions and times (as the recordings are).
+        Subtract each unit's mean over conditions and times (as the recordings are); the
+        means subtracted are kept as ``unit_mean``, so that ``rates + unit_mean`` is the state
+        on its own bounded scale (:func:`motorloop.analysis.activity_stats.saturated_fraction`).
 
     Returns
     -------
     xarray.Dataset
         ``rates`` (condition, time, unit), ``hand_pos`` and ``hand_vel``
-        (condition, time, ``*_channel``), ``onset_s`` (condition).
+        (condition, time, ``*_channel``), ``onset_s`` (condition), ``unit_mean`` (unit; zeros
+        when not ``mean_centre``).
     """
     if onset not in ("speed", "go"):
         raise ValueError(f"onset must be 'speed' or 'go', got {onset!r}")
@@ -175,8 +178,8 @@ def activity(controller: Controller, conditions: Conditions, timing: Timing, see
                          f"{onset_time.min():.3f} s after the start: lengthen target_on or delay")
     frac = (onset_time[:, None] + times[None, :]) / dt - 1.0
     rates = _sample(out["hidden"], frac)
-    if mean_centre:
-        rates = rates - rates.mean(axis=(0, 1), keepdims=True)
+    unit_mean = rates.mean(axis=(0, 1)) if mean_centre else np.zeros(rates.shape[-1])
+    rates = rates - unit_mean
     labels = list(conditions.labels) or list(np.arange(len(conditions)))
     ds = xr.Dataset(
         {"rates": (("condition", "time", "unit"), rates, {"units": "a.u."}),
@@ -184,7 +187,9 @@ def activity(controller: Controller, conditions: Conditions, timing: Timing, see
                       {"units": "m"}),
          "hand_vel": (("condition", "time", "hand_vel_channel"), _sample(out["vel"], frac),
                       {"units": "m/s"}),
-         "onset_s": ("condition", onset_time, {"units": "s"})},
+         "onset_s": ("condition", onset_time, {"units": "s"}),
+         "unit_mean": ("unit", unit_mean, {"units": "a.u.",
+                                           "description": "per-unit mean removed from rates"})},
         coords={"condition": labels, "time": times,
                 "unit": np.arange(controller.rnn.n_units),
                 "hand_pos_channel": ["x", "y"], "hand_vel_channel": ["x", "y"]})
