@@ -57,7 +57,10 @@ def test_family_means_are_over_recordings_of_the_mean_of_its_models():
     assert sr["ci_low"] <= sr["mean"] <= sr["ci_high"]
     assert per_recording.min() <= sr["ci_low"] and sr["ci_high"] <= per_recording.max()
     musim = summary[(summary.family == "µSim") & (summary.metric == "cca_auc")].iloc[0]
-    assert musim["n_recordings"] == 1 and np.isnan(musim["ci_low"])
+    assert musim["n_recordings"] == 1 and np.isnan(musim["ci_low"]) and musim.task == "cycling"
+    # the ceiling per task; each untrained network on its own, by its model
+    assert set(summary[summary.task == "co"].family) == {"ceiling", "ei_rnn_untrained",
+                                                          "SR pretrained", "CO scratch"}
 
 
 def test_family_pairs_are_wilcoxon_on_common_recordings_with_holm():

@@ -32,7 +32,8 @@ FIGURES = ["neural/figures/pca_trajectories",
            *(f"p3_dtdm/figures/{fig}"
              for fig in ("fig1", "fig2", "fig4", "fig5", "fig6", "fig7", "fig8")),
            *(f"p1_pretrain/figures/fig{n}" for n in range(3, 8)),
-           *(f"p2_musim/figures/fig{n}" for n in range(2, 6))]
+           *(f"p2_musim/figures/fig{n}" for n in range(2, 6)),
+           "cross_paradigm/figure"]
 
 
 class Tolerance(NamedTuple):
@@ -72,6 +73,7 @@ TOLERANCES = {
     **{f"p1_pretrain/figures/fig{n}": TRAINED for n in range(3, 8)},
     **{f"p2_musim/figures/fig{n}": TRAINED for n in (2, 3, 5)},
     "p2_musim/figures/fig4": ABLATION_ANGLES,
+    "cross_paradigm/figure": TRAINED,  # scores of trained models
 }
 ROBOT = "p3_dtdm/figures/fig8"
 
