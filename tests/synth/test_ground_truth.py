@@ -118,3 +118,45 @@ def test_the_measured_gain_makes_the_measured_state_the_drawn_one():
         peak = 4.0 / measured_gain(onset, params)
         _, h, r = lift_trace(peak, onset, 3.0, 150.0, 50.0, None, noise=False)
         assert lift_state(h, r, LiftCriteria()).state_deg == pytest.approx(4.0, rel=1e-9)
+
+
+def _pooled_a2(model, q, n_prepost, n_rot, rng):
+    from motorloop.stats.rank_tests import _ad_tabulated
+
+    shift = model.floor_deg + model.subject_offset_deg * np.asarray(q)[:, None]
+    prepost = shift + rng.gamma(model.prepost_shape, model.prepost_scale, (len(q), n_prepost))
+    rot = shift + rng.gamma(model.rot_shape, model.rot_scale, (len(q), n_rot))
+    return _ad_tabulated(prepost.ravel(), rot.ravel())[0]
+
+
+def test_the_subject_offset_gives_the_target_state_a2_and_keeps_the_distances():
+    from motorloop.synth.lift import calibrate_state_model, calibrate_subject_offset
+
+    model = calibrate_state_model((1.062, 2.047), (1.504, 4.947), floor_deg=1.0, seed=0)
+    q = np.arange(16) / 16
+    offset = calibrate_subject_offset(model, 89.2, q, 214, 12, seed=0)
+    assert offset.subject_offset_deg > 0
+    assert (offset.prepost_shape, offset.rot_scale) == (model.prepost_shape, model.rot_scale)
+    rng = np.random.default_rng(3)  # fresh draws of the same design
+    a2 = np.mean([_pooled_a2(offset, q, 214, 12, rng) for _ in range(40)])
+    assert a2 == pytest.approx(89.2, rel=0.05)
+    # without offsets the same design's A² is far above (the gamma alone sets it)
+    assert np.mean([_pooled_a2(model, q, 214, 12, rng) for _ in range(10)]) > 2 * 89.2
+    # a larger target than the offset-free A² cannot be reached
+    with pytest.raises(ValueError, match="above the A"):
+        calibrate_subject_offset(model, 5000.0, q, 214, 12)
+    assert calibrate_subject_offset(model, 89.2, q, 214, 12, seed=0) == offset  # seeded
+
+
+def test_the_analysed_state_counts_follow_the_configured_conditions(config):
+    from motorloop.dtdm.conditions import ConditionDesign
+    from motorloop.synth.lift import SWITCH_EVERY, analysed_state_counts
+
+    design = ConditionDesign.from_config(config["dtdm"]["conditions"],
+                                         config["dtdm"]["block_trials"])
+    labels = design.label_trials(np.arange(40) % design.block_trials + 1)
+    groups = np.array([design.group_of(c) if c else "" for c in labels])
+    assert analysed_state_counts(40, 6) == (6 * np.sum((groups != "") & (groups != "rot")),
+                                            6 * np.sum(groups == "rot"))
+    # the generator's rotation draws (every SWITCH_EVERY trials) include each analysed one
+    assert np.all(np.arange(40)[groups == "rot"] % SWITCH_EVERY == 0)

@@ -1,5 +1,6 @@
 """P3 parameter recovery (profiles/p3_recovery.yaml): the generator is configured from the
-paper's distance Weibulls, and the P3 stage recovers each within its confidence interval.
+paper's distance Weibulls and rotation-state A², and the P3 stage recovers each within its
+confidence interval.
 
 This is recovery, not reproduction: it shows that the pipeline would find the paper's numbers
 in data that have them, not that the built-in data have them.
@@ -50,3 +51,14 @@ def test_the_papers_distance_weibulls_are_recovered_within_their_ci(recovery_sta
     # and the interval is narrow enough to mean something: within 15 % of the value
     assert row["ci_high"] - row["ci_low"] < 0.15 * row["value"]
     assert np.isclose(row["value"], row["paper_value"], rtol=0.1)
+
+
+def test_the_papers_state_a2_is_recovered_within_its_ci(recovery_stats):
+    # the generator offsets each subject's states so that the pooled A² is the paper's (the
+    # within-subject distances, and so the Weibulls above, do not change)
+    row = recovery_stats.loc[("states_prepost_vs_rot", "A2")]
+    assert row["ci_low"] < row["value"] < row["ci_high"]
+    assert row["within_ci"] == 1.0, row.to_dict()
+    assert np.isclose(row["value"], row["paper_value"], rtol=0.25)
+    # and the pre/post vs rotation difference is still significant, as in the paper (p < 0.01)
+    assert recovery_stats.loc[("states_prepost_vs_rot", "p"), "value"] <= 0.01

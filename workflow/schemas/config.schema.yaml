@@ -282,6 +282,7 @@ properties:
                   weibull_ideal: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2, description: "(shape, scale) of the ideal distances (paper §3.1: 1.062, 2.047)"}
                   weibull_error: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2, description: "(shape, scale) of the error distances (paper §3.1: 1.504, 4.947)"}
                   floor_deg: {type: number, minimum: 0, description: "smallest state (deg), above the measurement noise"}
+                  state_a2: {type: ["number", "null"], exclusiveMinimum: 0, default: null, description: "null: no subject offsets; set: the A² of the pooled pre/post vs rotation states (paper §3.1: 89.2), reached by offsetting each subject's states by its own amount, solved at generator time (motorloop.synth.lift.calibrate_subject_offset)"}
   preprocess:
     type: object
     additionalProperties: false

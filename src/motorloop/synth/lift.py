@@ -75,7 +75,10 @@ class StateModel:
 
     A pre/post state is ``floor_deg + Gamma(prepost_shape, prepost_scale)``, a rotation state
     (the first trial after a switch) ``floor_deg + Gamma(rot_shape, rot_scale)``, both in deg
-    of the measured state (max |roll| after lift onset).
+    of the measured state (max |roll| after lift onset). Subject ``i`` adds
+    ``subject_offset_deg * q_i`` to all its states (``q_i`` in [0, 1), its place in the
+    offsets): within-subject distances, and so the Weibulls, do not change, but the pooled
+    pre/post and rotation states overlap more, which lowers their A² (0: no offsets).
     """
 
     floor_deg: float
@@ -83,6 +86,7 @@ class StateModel:
     prepost_scale: float
     rot_shape: float
     rot_scale: float
+    subject_offset_deg: float = 0.0
 
 
 def _distance_weibull(x: np.ndarray, y: np.ndarray | None = None) -> np.ndarray:
@@ -93,6 +97,60 @@ def _distance_weibull(x: np.ndarray, y: np.ndarray | None = None) -> np.ndarray:
     d = np.abs(x - (np.roll(x, 1) if y is None else y))
     shape, _, scale = scipy.stats.weibull_min.fit(d[d > 0], floc=0.0)
     return np.array([shape, scale])
+
+
+def _state_a2(prepost: np.ndarray, rot: np.ndarray) -> float:
+    """Two-sample Anderson-Darling A² (scipy's standardized midrank statistic, as the P3 state
+    test takes it)."""
+    import warnings
+
+    from scipy import stats
+
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*p-value.*", category=UserWarning)
+        return float(stats.anderson_ksamp([prepost, rot], variant="midrank").statistic)
+
+
+def calibrate_subject_offset(model: StateModel, state_a2: float, subject_q, n_prepost: int,
+                             n_rot: int, n_repeats: int = 10, seed: int = 0) -> StateModel:
+    """``model`` with the subject offset whose pooled pre/post vs rotation A² is ``state_a2``.
+
+    The A² of each candidate offset is the mean over ``n_repeats`` Monte Carlo designs of the
+    subjects ``subject_q`` (their places in the offsets, as :func:`simulate_lift_table` draws
+    them), ``n_prepost`` pre/post and ``n_rot`` rotation states each, from fixed uniforms; the
+    offset is found by Brent's method (the A² falls as the offset grows).
+
+    Raises
+    ------
+    ValueError
+        When ``state_a2`` is above the A² without offsets (offsets can only lower it).
+    """
+    from scipy import optimize, stats
+
+    q = np.asarray(subject_q, dtype=float)
+    if not state_a2 > 0 or q.ndim != 1 or q.size < 1 or min(n_prepost, n_rot) < 1:
+        raise ValueError(f"state_a2: expected a value > 0, subjects and states, got "
+                         f"{state_a2}, {q.size} subjects, {n_prepost}/{n_rot} states")
+    u = np.random.default_rng([seed, 1]).uniform(1e-9, 1 - 1e-9,
+                                                 (int(n_repeats), q.size, n_prepost + n_rot))
+    prepost = model.floor_deg + model.prepost_scale * stats.gamma.ppf(u[..., :n_prepost],
+                                                                      model.prepost_shape)
+    rot = model.floor_deg + model.rot_scale * stats.gamma.ppf(u[..., n_prepost:], model.rot_shape)
+
+    def excess(offset):
+        shift = offset * q[:, None]
+        return np.mean([_state_a2((p + shift).ravel(), (r + shift).ravel())
+                        for p, r in zip(prepost, rot)]) - state_a2
+
+    if excess(0.0) < 0:
+        raise ValueError(f"state_a2: {state_a2} is above the A² of states without subject "
+                         f"offsets ({excess(0.0) + state_a2:.1f}); offsets only lower it")
+    top = 10.0 * (model.rot_shape * model.rot_scale + model.prepost_shape * model.prepost_scale)
+    while excess(top) > 0:
+        top *= 2
+    offset = optimize.brentq(excess, 0.0, top, xtol=1e-3)
+    return StateModel(model.floor_deg, model.prepost_shape, model.prepost_scale,
+                      model.rot_shape, model.rot_scale, float(offset))
 
 
 def calibrate_state_model(weibull_ideal, weibull_error, floor_deg: float = 1.0,
@@ -159,13 +217,24 @@ def measured_gain(onset_s: float, params: dict) -> float:
     return float(lift_state(height, roll, LiftCriteria(fs=params["rate_hz"])).state_deg)
 
 
-def _state_model_peaks(model: StateModel, trial_index: np.ndarray, rng) -> np.ndarray:
-    """Signed target states (deg) of one run's trials under ``model``."""
+def _state_model_peaks(model: StateModel, trial_index: np.ndarray, rng,
+                       offset_q: float = 0.0) -> np.ndarray:
+    """Signed target states (deg) of one run's trials under ``model`` (a subject at
+    ``offset_q`` of the offsets)."""
     rot = trial_index % SWITCH_EVERY == 0
     side = np.where((trial_index // SWITCH_EVERY) % 2 == 0, 1.0, -1.0)
     state = np.where(rot, rng.gamma(model.rot_shape, model.rot_scale, trial_index.size),
                      rng.gamma(model.prepost_shape, model.prepost_scale, trial_index.size))
-    return side * (model.floor_deg + state)
+    return side * (model.floor_deg + model.subject_offset_deg * offset_q + state)
+
+
+def analysed_state_counts(trials_per_run: int, n_runs: int) -> tuple[int, int]:
+    """Pre/post and rotation states of one subject that the P3 conditions analyse: per block of
+    20 trials, trials 2-10 and 12-20 are pre/post, trial 11 (the switch) rotation, trial 1 none
+    (config dtdm.conditions)."""
+    tib = np.arange(trials_per_run) % TRIALS_PER_BLOCK + 1
+    return int(n_runs * np.sum(tib != 1) - n_runs * np.sum(tib == 11)), int(
+        n_runs * np.sum(tib == 11))
 
 
 def simulate_lift_table(subjects: list[SubjectAdaptation], n_runs: int, trials_per_run: int,
@@ -176,18 +245,30 @@ def simulate_lift_table(subjects: list[SubjectAdaptation], n_runs: int, trials_p
     With ``params["state_model"]`` set (``weibull_ideal``, ``weibull_error``, ``floor_deg``:
     the recovery design), every subject's states are drawn from the distributions of
     :func:`calibrate_state_model` instead of its adaptation, and each trial's roll peak is
-    scaled by :func:`measured_gain` so that the measured state is the drawn one.
+    scaled by :func:`measured_gain` so that the measured state is the drawn one. With its
+    ``state_a2`` too, the subjects' states are offset (:func:`calibrate_subject_offset`, on
+    the states the conditions analyse, :func:`analysed_state_counts`, less the no-lift
+    fraction) so that the pooled pre/post vs rotation A² is ``state_a2``.
     """
     rng = np.random.default_rng(seed)
     spec = params.get("state_model")
     model = None if spec is None else calibrate_state_model(
         spec["weibull_ideal"], spec["weibull_error"], spec["floor_deg"], seed=seed)
+    offset_q = np.zeros(len(subjects))
+    if spec is not None and spec.get("state_a2") is not None:
+        # the subjects' places in the offsets: evenly spread, in an order of their own seed
+        offset_q = np.random.default_rng([seed, 2]).permutation(len(subjects)) / len(subjects)
+        n_prepost, n_rot = analysed_state_counts(trials_per_run, n_runs)
+        keep = 1.0 - params["no_lift_fraction"]
+        model = calibrate_subject_offset(model, spec["state_a2"], offset_q,
+                                         max(1, round(keep * n_prepost)),
+                                         max(1, round(keep * n_rot)), seed=seed)
     frames = []
     trial_index = np.arange(trials_per_run)
     for s, subject in enumerate(subjects):
         for run in range(1, n_runs + 1):
             peaks = (peak_roll(subject, trial_index, rng) if model is None
-                     else _state_model_peaks(model, trial_index, rng))
+                     else _state_model_peaks(model, trial_index, rng, offset_q[s]))
             lifted = rng.random(trials_per_run) >= params["no_lift_fraction"]
             for i in trial_index:
                 onset = rng.uniform(*params["lift_onset_s"])
