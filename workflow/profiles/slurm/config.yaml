@@ -12,7 +12,8 @@
 #                                  runs `sacct ... | tail -1` without a shell, which fails, so it
 #                                  submits without an account; set this where the site requires one)
 #   MOTORLOOP_SLURM_GPUS           GPUs per job of the P1 rules that run a model on the config's
-#                                  `device` (train_group, evaluate_behaviour, simulate_activity);
+#                                  `device` (train_group, evaluate_behaviour, simulate_activity,
+#                                  simulate_untrained_ei_rnn);
 #                                  default 0, so the tiny and default scales queue on CPU nodes.
 #                                  Set it to 1 with profiles/paper.yaml (`device: cuda`): a job
 #                                  with device cuda on a node without a GPU stops with an error
@@ -49,7 +50,8 @@ __definitions__:
   # scratch baselines); train_model only unpacks each model from its group's file.
   - p1_training = ["train_group"]
   # The P1 rules that run a model on the config's `device` (the rules with a `device` param).
-  - p1_device = ["train_group", "evaluate_behaviour", "simulate_activity"]
+  - p1_device = ["train_group", "evaluate_behaviour", "simulate_activity",
+                 "simulate_untrained_ei_rnn"]
 
 executor: slurm
 # Jobs in the queue at once; the cluster's scheduler decides how many run.
