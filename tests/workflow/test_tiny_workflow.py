@@ -202,9 +202,9 @@ def test_changing_one_preprocessing_parameter_reruns_only_its_downstream(repo_co
     result = snakemake(repo_copy, tiny_run, "-n", "--config", "preprocess={co: {bin_ms: 20}}")
     # P1: the models compared with the CO recordings (CCA: Table 3 rows, Fig. 5 sizes, CO tuned
     # and the two reverse transfers; DSA: Table 3 rows, CO tuned and the reverse transfers),
-    # and what reads them
+    # and what reads them; the activity statistics read every recorded session
     p1 = {"compare_model_monkey": 10 + 8, "make_table3": 1, "make_family_table": 1,
-          "make_dsa_co_table": 1,
+          "make_dsa_co_table": 1, "make_activity_stats": 1,
           "make_reverse_table": 1, "plot_pretrain_fig4": 1, "plot_pretrain_fig5": 1}
     # P2: the reaching µSim is trained on a CO session, so all of its stage reruns (4
     # controllers: trained, snapshots, cycling, random)
