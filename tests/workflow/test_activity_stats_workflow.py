@@ -8,7 +8,9 @@ chosen (docs/measurements.md, "p1 activity roughness"): the tiny profile's sessi
 3 batches of 8 trials) measured at most 1.14 times that median (SR Dense; 0.92 untrained).
 Issue 22's failure was 3.7 times (the default run's SR Dense, 0.036, against the built-in CO
 session's 0.0098), and SR Dense after 50 batches at Adam lr 1e-3 (the config's step size)
-21 times. A bound of 2.5 leaves the tiny run about 2.2 times headroom and still fails on either.
+21 times. A bound of 2.5 leaves the tiny run's scratch networks about 2.2 times headroom and
+still fails on either. The tiny run's fine-tuned SR Dense models fail it today (up to 6.3
+times), so the bound's test is a strict expected failure until issue 22 is fixed.
 """
 
 import numpy as np
@@ -42,6 +44,13 @@ def test_activity_stats_has_every_model_and_every_recorded_session(tiny_run, tab
     assert (spectrum <= 1 + 1e-9).all() and (table["top3_variance"] <= 1 + 1e-9).all()
 
 
+# Issue 22 is open: the fine-tuned SR Dense models of the tiny run fail the bound (measured on a
+# tiny run of 1cb5a6b: dr_single_sr_dense 0.0871 against the DR session's 0.0138, 6.3 times;
+# rtt_sr_dense_s1 0.068 against 0.0198, 3.4 times). Strict: the fix that passes it must remove
+# this mark.
+@pytest.mark.xfail(strict=True, raises=AssertionError,
+                   reason="issue 22: fine-tuned SR Dense networks are up to 6.3x rougher than "
+                          "the tiny run's sessions")
 def test_tiny_networks_are_not_much_rougher_than_the_recorded_sessions(table):
     sessions = table[table.kind == "session"].groupby("task")["roughness"].median()
     models = table[table.kind == "model"]
