@@ -264,8 +264,11 @@ def fig4_data(behaviour: xr.Dataset, activity: xr.Dataset, jpca: xr.Dataset,
 @styled
 def plot_fig4(data: xr.Dataset):
     """Fig. 4: CO zero-shot reaches, unit profiles and jPCA rotations of SR Dense (top); CCA
-    curves, Table 3's CC-AUCs with their bootstrap CIs and the activity statistics (bottom)."""
-    fig, (top, bottom) = banded_figure([(1, 3), (1, 3)], panel_size=(3.2, 2.6))
+    curves and Table 3's CC-AUCs with their bootstrap CIs (middle); the activity statistics
+    (bottom)."""
+    # the activity statistics get a band of their own: beside the bars they squeeze the bars'
+    # tick labels into each other
+    fig, (top, bottom, stats) = banded_figure([(1, 3), (1, 2), (1, 1)], panel_size=(3.2, 2.6))
     _draw_paths(top[0, 0], data, prefix="co_")
     top[0, 0].set_title("CO zero-shot (SR Dense)")
     t = data.time.values
@@ -299,7 +302,7 @@ def plot_fig4(data: xr.Dataset):
     grouped_bars(bottom[0, 1], data["auc_mean"].transpose("table_row", "subject").values,
                  labels, [f"monkey {s}" for s in data.subject.values],
                  f"CC-AUC, mean and {100 * level:g} % CI", errors=ci)
-    _draw_activity_stats(bottom[0, 2], data)
+    _draw_activity_stats(stats[0, 0], data)
     return fig
 
 
