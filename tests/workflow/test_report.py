@@ -454,7 +454,8 @@ def _figures_and_tables(workdir) -> set[str]:
     front page's part of the stage table, which is no result of its own)."""
     results = workdir / "results"
     paths = {*results.glob("*/figures/*.png"), *results.glob("*/tables/*.csv"),
-             *results.glob("neural/analysis/*.csv"), *results.glob("report/*.csv")}
+             *results.glob("neural/analysis/*.csv"), *results.glob("report/*.csv"),
+             *results.glob("cross_paradigm/*.csv"), *results.glob("cross_paradigm/*.png")}
     paths.discard(results / "report/stage_times_front.csv")
     return {str(p.relative_to(workdir)) for p in paths}
 

@@ -210,9 +210,11 @@ def test_changing_one_preprocessing_parameter_reruns_only_its_downstream(repo_co
     # controllers: trained, snapshots, cycling, random)
     p2 = {"train_musim_reaching": 1, "simulate_musim_reaching": 4,
           "evaluate_musim_reaching": 1, "plot_musim_fig5": 1}
+    # across paradigms: every CO recording is scored again, then the table and its figure
+    cross = {"score_cross_paradigm": 4, "make_cross_paradigm_table": 1, "plot_cross_paradigm": 1}
     assert _planned_jobs(result) == {"preprocess_session": 4, "plot_pca_trajectories": 1,
                                      "jpca_sessions": 1, "compare_session_pairs": 2,
-                                     "tabulate_monkey_alignment": 1, **p1, **p2,
+                                     "tabulate_monkey_alignment": 1, **p1, **p2, **cross,
                                      "summarise_benchmarks": 1, "all": 1}
 
 
@@ -275,7 +277,7 @@ def test_a_code_edit_in_the_figure_modules_reruns_only_the_figures(repo_copy, ti
     # every figure is drawn with the shared style, so each figure rule reruns, and nothing else
     figure_rules = {"plot_pca_trajectories", "plot_dtdm_figure", "plot_dtdm_fig8",
                     *(f"plot_pretrain_fig{n}" for n in range(3, 8)),
-                    *(f"plot_musim_fig{n}" for n in range(2, 6))}
+                    *(f"plot_musim_fig{n}" for n in range(2, 6)), "plot_cross_paradigm"}
     assert set(planned) == figure_rules | {"summarise_benchmarks", "all"}
 
 
