@@ -73,11 +73,10 @@ def train_openloop(inputs, outputs, params):
 def simulate_untrained_openloop(inputs, outputs, params):
     """The open-loop RNN with its initial weights (``musim.openloop.seed``) on every recorded
     speed: the untrained network of its architecture (``results/cross_paradigm``)."""
-    from motorloop.train.openloop import OpenLoopRNN
+    from motorloop.train.openloop import new_openloop
 
     recordings, dt_s, speeds, splits, settings = _openloop_setting(inputs, params)
-    model = OpenLoopRNN(1, settings.n_hidden, recordings[_EMG].shape[2], settings.alpha(dt_s),
-                        settings.gain, settings.seed)
+    model = new_openloop(settings, recordings[_EMG].shape[2], dt_s)
     ds = _run(model, recordings, speeds, splits, "openloop_untrained", params)
     write_artifact(ds, outputs[0], attrs_for("simulate_untrained_openloop", params, inputs))
     _log_fit(ds, speeds, splits)

@@ -139,6 +139,13 @@ def _loss_terms(model: OpenLoopRNN, inputs: torch.Tensor,
             "reg_rates": rates.square().mean()}
 
 
+def new_openloop(settings: OpenLoopSettings, n_outputs: int, dt_s: float) -> OpenLoopRNN:
+    """The open-loop RNN (speed scalar in, ``n_outputs`` EMG channels out) at its initial
+    weights (``settings.seed``)."""
+    return OpenLoopRNN(1, settings.n_hidden, n_outputs, settings.alpha(dt_s), settings.gain,
+                       settings.seed)
+
+
 def fit_openloop(speeds_hz, emg: np.ndarray, splits, dt_s: float, settings: OpenLoopSettings,
                  split_order) -> tuple[OpenLoopRNN, xr.Dataset]:
     """Fit the open-loop RNN to the EMG of the ``train`` conditions.
@@ -174,8 +181,7 @@ def fit_openloop(speeds_hz, emg: np.ndarray, splits, dt_s: float, settings: Open
         raise ValueError(f"need EMG (condition, time, channel) with one split per condition and "
                          f"at least one 'train' condition, got EMG {emg.shape}, splits "
                          f"{splits.tolist()}")
-    model = OpenLoopRNN(1, settings.n_hidden, emg.shape[2], settings.alpha(dt_s), settings.gain,
-                        settings.seed)
+    model = new_openloop(settings, emg.shape[2], dt_s)
     optimiser = torch.optim.Adam(model.parameters(), lr=settings.lr)
     inputs = speed_inputs(np.asarray(speeds_hz)[train], emg.shape[1])
     target = torch.as_tensor(emg[train], dtype=torch.float32)
