@@ -334,6 +334,14 @@ musim:
   session: D_cycling          # the preprocessed cycling session (preprocess.cycling) to track
   env:
     # the paper's macaque arm (38-39 muscles) is not shipped: MotorNet's arm26 geometry in MJCF
+    # (a deviation: README, P2; profiles/paper.yaml takes your MJCF, profiles/myoarm.yaml runs
+    # MyoSuite's MyoArm). A model is a built-in name or an MJCF path; these optional keys (in
+    # the schema, absent here: the committed controllers' metadata lists the block key for key)
+    # adapt it to any body: hand (a site or a body; default hand, then fingertip), axes (the
+    # task plane, default [0, 1]), centre (3 numbers, or auto: the middle of the reachable
+    # workspace; default the home hand), locked_joints, workspace_samples (16384),
+    # workspace_seed (0), kinematics_dt_ms (the recordings'), timestep_ms (the model's),
+    # max_episode_steps (the whole path).
     model: arm26
     # The reference code's reward (sum over x, y of reward_base^-|d|), not the paper's
     # exp(-w_d |d|): the one the SAC bench tried (docs/measurements.md, musim).

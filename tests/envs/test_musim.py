@@ -258,7 +258,7 @@ def test_targets_are_resampled_to_the_control_step():
 
 
 def test_unreachable_path_start_is_an_input_error():
-    with pytest.raises(InputError, match="from anywhere the hand reaches"):
+    with pytest.raises(InputError, match="mm from the nearest hand position of"):
         MuSimEnv(circles(), centre=[0.0, 2.0])
 
 
@@ -285,7 +285,7 @@ def test_second_model_with_other_joint_and_muscle_counts_runs_unchanged():
 def test_user_mjcf_with_a_custom_hand_site_name(tmp_path):
     path = _write(tmp_path, ONE_JOINT.replace('name="hand"', 'name="tip"').format(
         '<muscle tendon="t" force="50"/>'))
-    env = MuSimEnv(np.array([[0.3, 0.0], [0.29, 0.05]]), model=str(path), hand_site="tip",
+    env = MuSimEnv(np.array([[0.3, 0.0], [0.29, 0.05]]), model=str(path), hand="tip",
                    kinematics_units="m", centre=[0.295, 0.025])
     assert env.muscle_names == ("",)
     env.reset(seed=0)
@@ -339,8 +339,8 @@ def test_unknown_channel_is_a_value_error_naming_it():
 
 
 def test_missing_hand_site_is_an_input_error_listing_the_sites():
-    with pytest.raises(InputError, match="no hand site named wrist; the model's sites: "):
-        MuSimEnv(circles(), hand_site="wrist")
+    with pytest.raises(InputError, match="no site or body named wrist; the model.s sites: "):
+        MuSimEnv(circles(), hand="wrist")
 
 
 def test_unknown_config_key_is_an_input_error():

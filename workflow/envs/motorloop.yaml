@@ -36,6 +36,7 @@ dependencies:
       - snakemake-executor-plugin-slurm-jobstep==0.6.1
       - motornet==0.3.0
       - mujoco==3.11.0
+      - myo-sim==0.2.4
       - gymnasium-robotics==1.4.2
       - pettingzoo==1.28.0
       - imageio==2.38.2

@@ -545,7 +545,36 @@ properties:
         description: the MuJoCo environment (motorloop.envs.musim.MuSimConfig)
         required: [model, reward, terminate_distance, reset_pose, delay_ms, channels]
         properties:
-          model: {type: string, minLength: 1, default: arm26, description: "built-in model (arm26, elbow2) or the path of an MJCF file with muscle actuators"}
+          model: {type: string, minLength: 1, default: arm26, description: "built-in model (arm26, elbow2; myoarm, myoelbow from the installed myo-sim package) or the path of an MJCF file with muscle actuators"}
+          # The keys below have no default here on purpose: a default would be filled into the
+          # env block, which the committed controllers' metadata must match key for key.
+          hand:
+            oneOf:
+              - {type: string, minLength: 1}
+              - {type: array, items: {type: string, minLength: 1}, minItems: 1}
+            description: "the end effector: a site name, or a body name (its origin), or names tried in order; absent: hand, then fingertip"
+          locked_joints:
+            type: array
+            items: {type: string, minLength: 1}
+            description: "joint names or fnmatch patterns (mcp*) removed from the model before it is compiled: their bodies stay welded at the joint's reference angle, every muscle keeps the length range of the unlocked model; absent: none"
+          axes:
+            type: array
+            items: {type: integer, enum: [0, 1, 2]}
+            minItems: 1
+            maxItems: 3
+            uniqueItems: true
+            description: "the task plane: the world axis (0 x, 1 y, 2 z) each recorded hand_pos column maps onto, in order; absent: [0, 1]"
+          centre:
+            oneOf:
+              - {type: "null"}
+              - {type: string, enum: [auto]}
+              - {type: array, items: {type: number}, minItems: 1, maxItems: 3}
+            description: "model coordinates (m) the recorded paths' midpoint maps to: 3 numbers, or one per tracked axis (the others the home hand's); auto: the centre of the hand's reachable workspace in the task plane, from workspace_samples random joint poses; absent or null: the hand at the model's first keyframe (else qpos0)"
+          workspace_samples: {type: integer, minimum: 16, description: "random joint poses (uniform within the joint limits) whose hand positions are the sampled workspace: centre auto, restarts of the start-pose IK, the reach an out-of-reach error reports; absent: 16384"}
+          workspace_seed: {type: integer, minimum: 0, description: "seed of those poses; absent: 0"}
+          kinematics_dt_ms: {type: number, exclusiveMinimum: 0, description: "time step (ms) of the recorded hand paths, resampled to the control step; absent: the recordings' own time step"}
+          timestep_ms: {type: number, exclusiveMinimum: 0, description: "physics time step (ms); the control step is timestep_ms x frame_skip; absent: the model's (arm26 2, MyoArm 2)"}
+          max_episode_steps: {type: integer, minimum: 1, description: "episode length cap in control steps (training, evaluation and simulation alike); absent: the whole path"}
           reward: {type: string, enum: [exponential, musim], description: "exponential: exp(-w_d |d|) (paper); musim: sum over axes of reward_base^-|d| (reference code)"}
           w_d: {type: number, exclusiveMinimum: 0, default: 5.0, description: distance weight of the exponential reward (paper 5)}
           reward_base: {type: number, exclusiveMinimum: 1, default: 1000.0, description: base of the musim reward}

@@ -12,8 +12,12 @@ Timing convention (the reference code's): the observation after step t shows the
 t + 1 is scored on, so a scored action always saw its target; a step's reward compares the hand after
 the step with that target.
 
-Built-in models (``models/``): ``arm26``, MotorNet's RigidTendonArm26 geometry and muscle set (the P1
-arm), and ``elbow2``, one joint and two muscles (the generality test). Physics is stepped as
+Built-in models: ``arm26`` (``models/``), MotorNet's RigidTendonArm26 geometry and muscle set (the P1
+arm), ``elbow2``, one joint and two muscles (the generality test), and MyoSuite's ``myoarm`` and
+``myoelbow`` from the installed myo-sim package (:mod:`.musim_model`). The hand is a site or a body;
+the task plane (``axes``) is any pair (or single, or triple) of world axes; the paths' centre can be
+found from the workspace of random joint poses (``centre: auto``), which also tells how far an
+unreachable path start is from the nearest point the hand reaches. Physics is stepped as
 ``mj_step2 .. mj_step1``, so the observation reads the new state's positions and velocities without
 an extra ``mj_forward``: the cost of raw ``mj_step`` and exact.
 """
@@ -35,9 +39,10 @@ from motorloop.envs.musim_model import (
     find_site,
     limited_joints,
     load_model,
-    model_path,
+    model_source,
     muscle_ids,
     muscle_lengths,
+    sample_poses,
     solve_ik,
 )
 from motorloop.envs.musim_obs import (
@@ -47,7 +52,7 @@ from motorloop.envs.musim_obs import (
     Observer,
     selected_channels,
 )
-from motorloop.envs.musim_targets import TargetPaths, prepare_targets
+from motorloop.envs.musim_targets import TargetPaths, prepare_targets, workspace_centre
 from motorloop.errors import InputError, dataclass_kwargs
 
 __all__ = [
@@ -66,6 +71,8 @@ __all__ = [
 
 REWARDS = ("exponential", "musim")
 IK_TOLERANCE_M = 1e-3
+# sampled poses whose hands are nearest to an unreached path start, tried as IK starts
+IK_RESTARTS = 5
 
 
 def delay_steps(delay_ms: float, control_dt_ms: float) -> int:
@@ -100,7 +107,8 @@ class MuSimConfig:
     """Parameters of :class:`MuSimEnv` (one ``musim.env`` config block; see its docstring)."""
 
     model: str = "arm26"
-    hand_site: str | tuple = ("hand", "fingertip")
+    hand: str | tuple = ("hand", "fingertip")
+    locked_joints: tuple = ()
     timestep_ms: float | None = None
     frame_skip: int = 5
     channels: tuple | Mapping = DEFAULT_CHANNELS
@@ -112,8 +120,10 @@ class MuSimConfig:
     kinematics_units: str = "mm"
     kinematics_dt_ms: float | None = None
     scale: float = 1.0
-    centre: tuple | None = None
+    centre: tuple | str | None = None
     axes: tuple = (0, 1)
+    workspace_samples: int = 16384
+    workspace_seed: int = 0
     n_fixed_steps: int = 0
     max_episode_steps: int | None = None
     terminate_distance: float | None = None
@@ -143,6 +153,14 @@ def _check_config(cfg: MuSimConfig) -> None:
         raise ValueError(f"max_episode_steps must be >= 1, got {cfg.max_episode_steps}")
     if cfg.terminate_distance is not None and not cfg.terminate_distance > 0:
         raise ValueError(f"terminate_distance must be > 0, got {cfg.terminate_distance}")
+    if isinstance(cfg.centre, str) and cfg.centre != "auto":
+        raise ValueError(f"centre must be 'auto', null or coordinates, got {cfg.centre!r}")
+    if int(cfg.workspace_samples) != cfg.workspace_samples or cfg.workspace_samples < 16:
+        raise ValueError(f"workspace_samples must be a whole number >= 16, got "
+                         f"{cfg.workspace_samples}")
+    if isinstance(cfg.locked_joints, str):
+        raise ValueError(f"locked_joints must be a list of joint names or patterns, got "
+                         f"{cfg.locked_joints!r}")
 
 
 class MuSimEnv(gym.Env):
@@ -155,8 +173,11 @@ class MuSimEnv(gym.Env):
     config : MuSimConfig, mapping or None
         The ``musim.env`` block; keyword ``overrides`` replace single entries. Entries:
 
-        model : built-in name (``arm26``, ``elbow2``) or path of an MJCF file.
-        hand_site : site name, or names tried in order, of the end effector.
+        model : built-in name (:data:`BUILTIN_MODELS`) or path of an MJCF file.
+        hand : name, or names tried in order, of the end effector: a site, or a body (its
+            origin).
+        locked_joints : joint names or fnmatch patterns of joints removed from the model (their
+            bodies welded at the reference pose; the muscles keep their length ranges).
         timestep_ms : physics timestep; None keeps the model's (arm26: 2 ms).
         frame_skip : physics steps per control step (control dt = timestep * frame_skip).
         channels : observation channels, a list of names or a ``{name: bool}`` mapping
@@ -167,7 +188,11 @@ class MuSimEnv(gym.Env):
         kinematics_units, kinematics_dt_ms, scale, centre, axes : see :func:`prepare_targets`;
             ``kinematics_dt_ms`` None means one sample per control step; ``centre`` takes 3
             coordinates or one per tracked axis (the others: the home hand's); None: the hand
-            position at the model's first keyframe (else at qpos0).
+            position at the model's first keyframe (else at qpos0); ``auto``: the centre of the
+            hand's sampled workspace in the task plane (:func:`workspace_centre`).
+        workspace_samples, workspace_seed : number of random joint poses (within the joint
+            limits, :func:`sample_poses`) and their seed, for ``centre: auto``, for IK restarts and
+            for the reach in the error about a path that starts out of reach.
         n_fixed_steps : steps the target holds the path's first point before moving.
         max_episode_steps : cap on the episode length (None: the path length + n_fixed_steps).
         terminate_distance : end the episode when the hand is farther than this (m) from the
@@ -198,8 +223,8 @@ class MuSimEnv(gym.Env):
         cfg = cfg.replace(**overrides) if overrides else cfg
         _check_config(cfg)
         self.config = cfg
-        self.source = model_path(cfg.model)
-        self.model = load_model(self.source)
+        self.source = model_source(cfg.model)
+        self.model = load_model(cfg.model, cfg.hand, cfg.locked_joints)
         if cfg.timestep_ms is not None:
             self.model.opt.timestep = cfg.timestep_ms / 1000.0
         self.data = mujoco.MjData(self.model)
@@ -207,9 +232,10 @@ class MuSimEnv(gym.Env):
         self.control_dt = self.model.opt.timestep * self.frame_skip
         self._split_step = self.model.opt.integrator != mujoco.mjtIntegrator.mjINT_RK4
         self._setup_muscles()
-        self.hand_site = find_site(self.model, cfg.hand_site, self.source)
+        self.hand_site = find_site(self.model, cfg.hand, self.source)
         self._target_mocap = self.model.body(TARGET_NAME).mocapid[0]
         self._home = self._home_qpos()
+        self._sampled = None
         self.targets = self._prepare_targets(kinematics, kinematics_source, kinematics_field)
         self._task = self._task_table(task_values)
         self._reward = reward_function(cfg.reward, cfg.w_d, cfg.reward_base, cfg.reward_scale)
@@ -254,10 +280,31 @@ class MuSimEnv(gym.Env):
         mujoco.mj_kinematics(self.model, data)
         return data.site_xpos[self.hand_site].copy()
 
+    def workspace(self) -> tuple[np.ndarray, np.ndarray]:
+        """Random joint poses within the limits and the hand position of each: (n, nq), (n, 3).
+
+        ``workspace_samples`` poses from ``workspace_seed`` (:func:`sample_poses`), drawn on first
+        use and kept.
+        """
+        if self._sampled is None:
+            cfg = self.config
+            poses = sample_poses(self.model, self._home, int(cfg.workspace_samples),
+                                 np.random.default_rng(cfg.workspace_seed))
+            data = mujoco.MjData(self.model)
+            hands = np.empty((poses.shape[0], 3))
+            for k, qpos in enumerate(poses):
+                data.qpos[:] = qpos
+                mujoco.mj_kinematics(self.model, data)
+                hands[k] = data.site_xpos[self.hand_site]
+            self._sampled = (poses, hands)
+        return self._sampled
+
     def _prepare_targets(self, kinematics, source, field) -> TargetPaths:
         cfg = self.config
         centre = self._hand_at(self._home)
-        if cfg.centre is not None:
+        if isinstance(cfg.centre, str):  # "auto" (_check_config)
+            centre = workspace_centre(self.workspace()[1], cfg.axes)
+        elif cfg.centre is not None:
             given = np.asarray(cfg.centre, dtype=float)
             if given.ndim != 1 or given.size not in (len(cfg.axes), 3):
                 raise ValueError(f"centre needs {len(cfg.axes)} or 3 coordinates, got "
@@ -297,11 +344,34 @@ class MuSimEnv(gym.Env):
         for c, pos in enumerate(self.targets.positions):
             qpos, err = solve_ik(self.model, self.hand_site, pos[0], self.targets.axes, self._home)
             if err > IK_TOLERANCE_M:
-                raise InputError(source, field, f"condition {c}: the path starts at "
-                                 f"{np.round(pos[0], 4).tolist()} m, {err * 1000:.1f} mm from "
-                                 f"anywhere the hand reaches; change scale or centre")
+                qpos, err = self._reach(c, pos[0], qpos, err, source, field)
             poses.append(qpos)
         return poses
+
+    def _reach(self, condition: int, start: np.ndarray, qpos: np.ndarray, err: float, source,
+               field) -> tuple[np.ndarray, float]:
+        """IK again from the sampled poses whose hands are nearest to ``start``; if none gets
+        there, an InputError with the nearest distance the hand was found to reach.
+
+        The solve from the home pose can stall at a joint limit or a singular pose far from a
+        point that other poses reach; the sampled workspace both restarts it and says how far
+        the point truly is.
+        """
+        axes = list(self.targets.axes)
+        poses, hands = self.workspace()
+        gaps = np.linalg.norm(hands[:, axes] - start[axes], axis=1)
+        for k in np.argsort(gaps, kind="stable")[:IK_RESTARTS]:
+            q, e = solve_ik(self.model, self.hand_site, start, self.targets.axes, poses[k])
+            if e < err:
+                qpos, err = q, e
+        if err <= IK_TOLERANCE_M:
+            return qpos, err
+        nearest = min(err, float(gaps.min()))
+        raise InputError(source, field, f"condition {condition}: the path starts at "
+                         f"{np.round(start, 4).tolist()} m, {nearest * 1000:.1f} mm from the "
+                         f"nearest hand position of {gaps.size} random joint poses "
+                         f"(musim.env.workspace_samples); change musim.env.scale or "
+                         f"musim.env.centre (auto: the middle of the workspace)")
 
     def _missing_channel(self, name: str) -> str | None:
         """Why the model or the inputs cannot supply a channel, or None."""

@@ -1,7 +1,9 @@
 """Target paths of the µSim environment: recorded hand kinematics placed in the model's workspace.
 
 Recorded positions (m, cm or mm, any sampling interval) become one target position a control step,
-scaled and centred at a workspace point; NaN or a wrong shape is an error naming the source.
+scaled and centred at a workspace point; NaN or a wrong shape is an error naming the source. The
+workspace point can be found from the hand positions of sampled joint poses
+(:func:`workspace_centre`).
 """
 
 from __future__ import annotations
@@ -11,10 +13,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from motorloop.errors import InputError
 
-__all__ = ["UNITS_TO_M", "TargetPaths", "prepare_targets"]
+__all__ = ["UNITS_TO_M", "TargetPaths", "prepare_targets", "workspace_centre"]
 
 UNITS_TO_M = {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
 
@@ -131,3 +134,52 @@ def prepare_targets(kinematics, *, control_dt_s: float, centre: Sequence[float],
         positions.append(pos)
         velocities.append(np.gradient(pos, control_dt_s, axis=0))
     return TargetPaths(positions, velocities, axes)
+
+
+def workspace_centre(points: np.ndarray, axes: Sequence[int]) -> np.ndarray:
+    """The centre of the hand's reachable workspace in the task plane, from sampled hand positions.
+
+    The plane passes through the median of the samples on the untracked axes; the samples within
+    the plane's slab (the quarter of them nearest to it, or all of them for a planar arm) are
+    binned on a grid over their extent (about 4 samples a cell on average, 8 to 64 cells an
+    axis), gaps of one cell are closed, and each reached cell gets its room: its distance to the
+    nearest unreached cell, the radius of the largest disc of reached cells around it. The centre
+    is the middle of the cell with the most room, of those within one cell of the most, that lies
+    nearest to the samples' median: a path centred there has room in every direction, and the
+    tie-break keeps the choice stable where the workspace is a ring around the shoulder (where
+    the samples' mean itself would be unreachable).
+
+    Parameters
+    ----------
+    points : array (n, 3)
+        Hand positions (m) of random joint poses.
+    axes : sequence of int
+        The tracked world axes.
+
+    Returns
+    -------
+    ndarray (3,)
+        The centre (m); its untracked coordinates are the plane's.
+    """
+    points = np.asarray(points, dtype=float)
+    axes = list(axes)
+    other = [a for a in range(3) if a not in axes]
+    centre = np.median(points, axis=0)
+    if other:
+        off = np.linalg.norm(points[:, other] - centre[other], axis=1)
+        points = points[off <= np.quantile(off, 0.25)]
+    flat = points[:, axes]
+    cells = int(np.clip((points.shape[0] / 4) ** (1 / len(axes)), 8, 64))
+    lo, hi = flat.min(axis=0), flat.max(axis=0)
+    size = np.maximum(hi - lo, 1e-9) / cells
+    index = np.minimum(((flat - lo) / size).astype(int), cells - 1)
+    reached = np.zeros((cells,) * len(axes), bool)
+    reached[tuple(index.T)] = True
+    # padded, so that the closing keeps the edge cells and the edge counts as unreached
+    reached = ndimage.binary_closing(np.pad(reached, 2), iterations=1)
+    room = ndimage.distance_transform_edt(reached, sampling=size)[(slice(2, -2),) * len(axes)]
+    mids = lo + (np.stack(np.indices(room.shape), axis=-1) + 0.5) * size
+    best = room >= room.max() - np.linalg.norm(size)
+    gap = np.linalg.norm(mids[best] - centre[axes], axis=-1)
+    centre[axes] = mids[best][int(np.argmin(gap))]
+    return centre

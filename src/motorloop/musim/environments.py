@@ -36,7 +36,9 @@ def recorded_env(recordings: xr.Dataset, task_values: np.ndarray, env: dict, pat
     InputError
         Naming ``musim.env`` for settings the environment refuses.
     """
-    dt_ms = float(recordings["time"].values[1] - recordings["time"].values[0]) * 1000.0
+    # musim.env.kinematics_dt_ms, when set, overrides the recordings' own time step
+    dt_ms = env.get("kinematics_dt_ms") or float(
+        recordings["time"].values[1] - recordings["time"].values[0]) * 1000.0
     try:
         return MuSimEnv(recordings[KINEMATICS].values, _env_block(env), task_values=task_values,
                         kinematics_source=str(path), kinematics_field=KINEMATICS,
