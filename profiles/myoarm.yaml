@@ -5,6 +5,8 @@
 #   snakemake --cores 1 --configfile profiles/tiny.yaml profiles/myoarm.yaml \
 #     -- results/p2_musim/activity/musim.nc
 # What µSim reaches on it, with the command: docs/measurements.md (musim.myoarm).
+# The report captions name this profile, also when it is layered over tiny.yaml.
+profile: myoarm
 musim:
   env:
     model: myoarm

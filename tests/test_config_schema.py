@@ -20,7 +20,7 @@ from tests.conftest import ROOT
 
 SCHEMA = load_schema(ROOT / "workflow/schemas/config.schema.yaml")
 CONFIG = yaml.safe_load((ROOT / "config.yaml").read_text())
-PROFILES = ("tiny", "paper")
+PROFILES = ("tiny", "paper", "myoarm")
 
 # Optional keys that config.yaml leaves out on purpose: each one, when set, replaces the
 # musim.sac value of the same name for the reaching run only (common.smk merges musim.sac with
@@ -29,6 +29,13 @@ PROFILES = ("tiny", "paper")
 OPTIONAL = {("musim", "reaching", "sac", key) for key in (
     "n_envs", "updates_per_round", "batch_episodes", "buffer_episodes", "seed",
     "checkpoint_every", "log_every")}
+# Optional keys of musim.env that fit the environment to another body (MuSimConfig's defaults
+# apply when they are absent). config.yaml leaves them out and the schema gives them no default
+# on purpose: a filled-in default would add them to the env block, which the committed
+# controllers' metadata (workflow/checkpoints/musim) must match key for key.
+OPTIONAL_ENV = {("musim", "env", key) for key in (
+    "hand", "locked_joints", "axes", "centre", "workspace_samples", "workspace_seed",
+    "kinematics_dt_ms", "timestep_ms", "max_episode_steps")}
 
 MISSING = object()
 
@@ -179,7 +186,8 @@ def test_schema_and_config_yaml_have_the_same_leaves():
     config_leaves = set(_config_leaves(CONFIG))
     not_in_schema = sorted(_dotted(p) for p in config_leaves - SCHEMA_LEAVES)
     assert not not_in_schema, f"config.yaml keys the schema does not describe: {not_in_schema}"
-    not_in_config = sorted(_dotted(p) for p in SCHEMA_LEAVES - config_leaves - OPTIONAL)
+    not_in_config = sorted(_dotted(p) for p in SCHEMA_LEAVES - config_leaves - OPTIONAL
+                           - OPTIONAL_ENV)
     assert not not_in_config, f"schema keys missing from config.yaml: {not_in_config}"
 
 
@@ -189,6 +197,15 @@ def test_the_optional_keys_are_schema_leaves_config_yaml_leaves_out_and_have_no_
         assert _lookup(CONFIG, path) is MISSING, _dotted(path)
         assert "default" not in _resolved(SCHEMA_PATHS[path]), _dotted(path)
         assert "musim.sac" in SCHEMA_PATHS[path]["description"], _dotted(path)
+
+
+def test_the_optional_env_keys_have_no_default_and_say_what_absent_means():
+    for path in OPTIONAL_ENV:
+        assert path in SCHEMA_LEAVES, _dotted(path)
+        assert _lookup(CONFIG, path) is MISSING, _dotted(path)
+        node = _resolved(SCHEMA_PATHS[path])
+        assert "default" not in node, _dotted(path)
+        assert "absent" in node["description"], _dotted(path)
 
 
 def _added(filled, original, path=()):
