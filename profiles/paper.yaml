@@ -35,8 +35,21 @@ pretrain:
   n_seeds: 10
 musim:
   # the paper's reward, no early termination, the two-layer RNN critic and the reference code's
-  # SAC step sizes and batch (the paper gives none); arm26 stands in for the macaque arm
-  env: {reward: exponential, w_d: 5.0, terminate_distance: null}
+  # SAC step sizes and batch (the paper gives none). The body: MyoSuite's MyoArm (63 muscles)
+  # as in profiles/myoarm.yaml, the nearest to the paper's macaque arm (38-39 muscles) that
+  # ships. Your macaque MJCF goes in by path with an overlay of its own (README, P2, The body):
+  #   musim: {env: {model: /path/arm.xml, hand: NAME, axes: [0, 2], centre: auto,
+  #                 locked_joints: []}}
+  env:
+    reward: exponential
+    w_d: 5.0
+    terminate_distance: null
+    model: myoarm
+    hand: thirdmc_r
+    locked_joints: [deviation_r, flexion_r, cmc_flexion, cmc_abduction, mp_flexion_r,
+                    ip_flexion_r, "mcp*", "pm*", "md*"]
+    axes: [1, 2]
+    centre: auto
   sac: {n_rounds: 5000, batch_episodes: 8, tau: 0.005, lr: 3.0e-4, init_temperature: 1.0,
         critic: rnn, critic_hidden: 256}
   use_pretrained: false       # the committed controllers are default-profile ones

@@ -196,3 +196,12 @@ def test_missing_hand_on_myoarm_lists_a_few_of_its_1169_sites():
     pytest.importorskip("myo_sim")
     with pytest.raises(InputError, match=r"and 1157 more; its bodies: .* and \d+ more"):
         MuSimEnv(circle(), model="myoarm")
+
+
+def test_paper_profile_runs_myoarm_with_the_myoarm_profile_body():
+    # the body keys of profiles/paper.yaml are profiles/myoarm.yaml's, so the tested profile is
+    # the body the paper profile trains on
+    body = ("model", "hand", "locked_joints", "axes", "centre")
+    paper, myoarm = (yaml.safe_load((ROOT / f"profiles/{p}.yaml").read_text())["musim"]["env"]
+                     for p in ("paper", "myoarm"))
+    assert {k: paper[k] for k in body} == {k: myoarm[k] for k in body}

@@ -166,6 +166,10 @@ def workspace_centre(points: np.ndarray, axes: Sequence[int]) -> np.ndarray:
     other = [a for a in range(3) if a not in axes]
     centre = np.median(points, axis=0)
     if other:
+        # A slab, not the projection of every sample: IK scores the tracked axes only, but a
+        # pose far off the plane projects onto places the arm cannot work in (MyoArm's hand
+        # abducted to the side lands on its own shoulder), and the slab's cells are reached
+        # near the plane, so a path there has room in the plane itself.
         off = np.linalg.norm(points[:, other] - centre[other], axis=1)
         points = points[off <= np.quantile(off, 0.25)]
     flat = points[:, axes]
