@@ -20,7 +20,7 @@ from tests.conftest import ROOT
 
 SCHEMA = load_schema(ROOT / "workflow/schemas/config.schema.yaml")
 CONFIG = yaml.safe_load((ROOT / "config.yaml").read_text())
-PROFILES = ("tiny", "paper", "myoarm")
+PROFILES = ("tiny", "paper", "myoarm", "myoelbow")
 
 # Optional keys that config.yaml leaves out on purpose: each one, when set, replaces the
 # musim.sac value of the same name for the reaching run only (common.smk merges musim.sac with

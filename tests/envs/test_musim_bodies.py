@@ -153,9 +153,9 @@ def test_start_that_the_home_solve_misses_is_found_from_the_sampled_poses():
 
 # --- MyoSuite's MyoArm from the installed myo-sim package ----------------------------------
 
-def _myoarm_profile_env() -> dict:
+def _profile_env(profile: str = "myoarm") -> dict:
     env = yaml.safe_load((ROOT / "config.yaml").read_text())["musim"]["env"]
-    env.update(yaml.safe_load((ROOT / "profiles/myoarm.yaml").read_text())["musim"]["env"])
+    env.update(yaml.safe_load((ROOT / f"profiles/{profile}.yaml").read_text())["musim"]["env"])
     return {k: v for k, v in env.items() if k != "terminate_distance"}
 
 
@@ -176,7 +176,7 @@ def test_myoarm_loads_unchanged_from_the_installed_package():
 
 def test_myoarm_profile_builds_on_the_path_with_its_couplings_and_steps():
     pytest.importorskip("myo_sim")
-    env = MuSimEnv(circle(), _myoarm_profile_env(), task_values=[1.0])
+    env = MuSimEnv(circle(), _profile_env(), task_values=[1.0])
     assert env.model.nq == 16 and len(env.muscle_names) == 63
     _, info = env.reset(seed=0)
     assert info["distance"] < 1e-3
@@ -205,3 +205,15 @@ def test_paper_profile_runs_myoarm_with_the_myoarm_profile_body():
     paper, myoarm = (yaml.safe_load((ROOT / f"profiles/{p}.yaml").read_text())["musim"]["env"]
                      for p in ("paper", "myoarm"))
     assert {k: paper[k] for k in body} == {k: myoarm[k] for k in body}
+
+
+def test_myoelbow_profile_builds_on_the_path_and_steps():
+    pytest.importorskip("myo_sim")
+    env = MuSimEnv(circle(), _profile_env("myoelbow"), task_values=[1.0])
+    assert env.model.nq == 2 and len(env.muscle_names) == 6
+    for point in env.targets.positions[0][::10]:  # the whole circle is within reach
+        assert solve_ik(env.model, env.hand_site, point, (1, 2), env._start_qpos[0])[1] < 1e-3
+    _, info = env.reset(seed=0)
+    assert info["distance"] < 1e-3
+    obs = env.step(np.full(6, 0.2, np.float32))[0]
+    assert np.isfinite(obs).all()
