@@ -102,6 +102,7 @@ synth:
     subject_sd: 0.2
     noise_sd: 0.3
     rotation_effect: 1.0
+    deviation_model: null   # profiles/p3_recovery.yaml: deviations sized from the subjects' errors
   lift:
     trials_per_run: 40
     rate_hz: 150.0

@@ -1,6 +1,6 @@
 """P3 parameter recovery (profiles/p3_recovery.yaml): the generator is configured from the
-paper's distance Weibulls and rotation-state A², and the P3 stage recovers each within its
-confidence interval.
+paper's distance Weibulls, rotation-state A², lift-bin beta t and relation R², and the P3 stage
+recovers each within its confidence interval.
 
 This is recovery, not reproduction: it shows that the pipeline would find the paper's numbers
 in data that have them, not that the built-in data have them.
@@ -11,6 +11,7 @@ import subprocess
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 from tests.workflow.conftest import SNAKEMAKE
 
 from motorloop.dtdm.summary import read_paper_values
@@ -62,3 +63,52 @@ def test_the_papers_state_a2_is_recovered_within_its_ci(recovery_stats):
     assert np.isclose(row["value"], row["paper_value"], rtol=0.25)
     # and the pre/post vs rotation difference is still significant, as in the paper (p < 0.01)
     assert recovery_stats.loc[("states_prepost_vs_rot", "p"), "value"] <= 0.01
+
+
+def test_the_papers_lift_bin_beta_t_is_recovered_within_its_ci(recovery_stats):
+    # the generator sizes the subjects' rotation deviations so that their t is the paper's; the
+    # pipeline measures it through the treelet features and the distance Weibulls of the betas
+    row = recovery_stats.loc[("beta_ttest_lift", "t")]
+    assert row["ci_low"] < row["value"] < row["ci_high"]
+    assert row["within_ci"] == 1.0, row.to_dict()
+    # the noise floor of the measured distances shrinks |t| a little (profile header: ~2.5 %)
+    assert np.isclose(row["value"], row["paper_value"], rtol=0.1), row.to_dict()
+
+
+def test_the_pre_lift_bins_have_no_deviation(recovery_stats):
+    # not configured (the paper's pre-lift t, -1.57, is not significant either): no deviation
+    # is generated before lift, so the pre-lift test finds none
+    assert recovery_stats.loc[("beta_ttest_pre_lift", "p"), "value"] > 0.05
+
+
+def _configured_r2(repo_copy):
+    profile = yaml.safe_load((repo_copy / "profiles" / "p3_recovery.yaml").read_text())
+    return profile["synth"]["betas"]["deviation_model"]["r2"]
+
+
+@pytest.mark.parametrize("relation", ["tdm", "cvar", "dtdm"])
+def test_the_papers_relation_r2_is_within_its_ci(recovery_stats, relation):
+    r2 = recovery_stats.loc[(f"{relation}_vs_beta_deviation", "r2_all")]
+    assert r2["ci_low"] <= r2["value"] < r2["ci_high"]
+    assert r2["within_ci"] == 1.0, r2.to_dict()
+
+
+@pytest.mark.parametrize("relation", ["tdm", "dtdm"])
+def test_the_configured_relation_r2_is_recovered(recovery_stats, repo_copy, relation):
+    # the generator sets the sizes' R² with each configured error in these very subjects; the
+    # least-squares R² of the measured deviations keeps it (the measurement is affine in the
+    # size), and the RANSAC line's R² on all subjects can only be lower
+    target = _configured_r2(repo_copy)[relation]
+    rows = recovery_stats.xs(f"{relation}_vs_beta_deviation", level="result")
+    assert target == rows.loc["r2_all", "paper_value"]
+    assert rows.loc["r2_ols", "value"] == pytest.approx(target, abs=0.05)
+    assert rows.loc["r2_all", "value"] <= rows.loc["r2_ols", "value"] + 1e-9
+    assert rows.loc["slope_ols", "value"] > 0
+
+
+def test_dtdm_explains_the_deviations_best(recovery_stats):
+    # the paper's claim (DTDM 0.55 above TDM 0.44 and CVaR 0.46) holds for the least-squares
+    # R²; the CVaR R² is not configured (profile header: no deviation has all three)
+    r2 = {k: recovery_stats.loc[(f"{k}_vs_beta_deviation", "r2_ols"), "value"]
+          for k in ("tdm", "cvar", "dtdm")}
+    assert r2["dtdm"] > max(r2["tdm"], r2["cvar"]), r2

@@ -28,6 +28,11 @@ rule synthesize_nwb:
 
 
 rule synthesize_betas:
+    input:
+        # the recovery design (synth.betas.deviation_model) sizes each subject's rotation
+        # deviation from its behavioural errors, so the betas follow the P3 error fits
+        **({"errors": "results/p3_dtdm/behaviour/error_weibulls.nc"}
+           if config["synth"]["betas"].get("deviation_model") else {}),
     output:
         "results/data/betas.tsv",
     log:

@@ -258,7 +258,26 @@ properties:
           reach_amplitude: {type: number, description: "amplitude of the reach response (beta units)"}
           subject_sd: {type: number, minimum: 0, description: "sd of each subject's offset per ROI (beta units)"}
           noise_sd: {type: number, minimum: 0, description: "sd of the noise of each beta (beta units)"}
-          rotation_effect: {type: number, description: "size of the extra response on rotation trials for a subject with the mean roll jump (beta units)"}
+          rotation_effect: {type: number, description: "size of the extra response on rotation trials for a subject with the mean roll jump (beta units; with deviation_model: the subjects' mean size)"}
+          deviation_model:
+            description: "null (default): each subject's rotation deviation is proportional to its roll jump (synth.subjects); set (profiles/p3_recovery.yaml): it is sized from the subject's TDM, CVaR and DTDM errors in the P3 errors artifact (results/p3_dtdm/behaviour/error_weibulls.nc, so the betas follow the lift data), so that the sizes have the given squared correlation with each error and mean / sd x sqrt(n_subjects) = |t| (motorloop.synth.betas.deviation_targets), a parameter-recovery design"
+            default: null
+            oneOf:
+              - type: "null"
+              - type: object
+                additionalProperties: false
+                required: [r2, t]
+                properties:
+                  r2:
+                    type: object
+                    additionalProperties: false
+                    minProperties: 1
+                    description: "error -> R² in [0, 1) of its relation to the sizes (paper §3.3, Fig 7: tdm 0.44, cvar 0.46, dtdm 0.55), reached exactly in the sample of subjects; an error left out gets the R² that its correlations with the others imply, and R² that the errors' own correlations rule out are refused"
+                    properties:
+                      tdm: {type: number, minimum: 0, exclusiveMaximum: 1}
+                      cvar: {type: number, minimum: 0, exclusiveMaximum: 1}
+                      dtdm: {type: number, minimum: 0, exclusiveMaximum: 1}
+                  t: {type: number, exclusiveMaximum: 0, description: "paired t (ideal minus error) of the sizes across subjects, negative (paper §3.3: lift bins -8.74)"}
       lift:
         type: object
         additionalProperties: false

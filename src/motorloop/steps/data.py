@@ -55,13 +55,45 @@ def _write_table(frame, path):
     tmp.replace(path)
 
 
+def _deviation_from_errors(path, n_subjects: int, model: dict, seed: int) -> np.ndarray:
+    """The recovery design's per-subject deviation sizes, from the P3 errors artifact.
+
+    Every built-in subject (``sub-01`` ...) must have its TDM, CVaR and DTDM errors there; the
+    sizes relate to them with the model's R² and t (:func:`motorloop.synth.betas.
+    deviation_targets`).
+    """
+    from motorloop.errors import InputError
+    from motorloop.io.artifacts import read_artifact
+    from motorloop.synth.betas import deviation_targets
+
+    errors = read_artifact(path, dims={"dtdm_error": ("subject",)})
+    names = [f"sub-{s + 1:02d}" for s in range(n_subjects)]
+    missing = sorted(set(names) - set(errors["subject"].values))
+    if missing:
+        raise InputError(path, "subject", f"{', '.join(missing)} have no behavioural errors; "
+                         "synth.betas.deviation_model sizes every subject's deviation from them")
+    kinds = list(model["r2"])
+    e = np.column_stack([errors[f"{k}_error"].sel(subject=names).values for k in kinds])
+    sizes = deviation_targets(e, [model["r2"][k] for k in kinds], model["t"], seed)
+    for k, column in zip(kinds, e.T):
+        log.info("deviation sizes vs %s error: R2 %.3f (target %.3f)", k,
+                 np.corrcoef(sizes, column)[0, 1] ** 2, model["r2"][k])
+    log.info("deviation sizes: mean / sd * sqrt(n) = %.3f (target |t| %.3f)",
+             sizes.mean() / sizes.std(ddof=1) * np.sqrt(sizes.size), abs(model["t"]))
+    return sizes
+
+
 def synthesize_betas(inputs, outputs, params):
-    """Write the built-in tidy beta table."""
+    """Write the built-in tidy beta table (with ``synth.betas.deviation_model``: each
+    subject's rotation deviation sized from its errors in ``inputs.errors``)."""
     from motorloop.synth.betas import simulate_beta_table
 
     subjects = _subjects(params)
+    model = params["betas"].get("deviation_model")
+    deviation = None if model is None else _deviation_from_errors(
+        inputs.errors, len(subjects), model, seed_for(params["seed"], "beta_deviation"))
     frame = simulate_beta_table(subjects, params["subjects"]["n_runs"], params["betas"],
-                                seed_for(params["seed"], "betas"))
+                                seed_for(params["seed"], "betas"), deviation=deviation)
     _write_table(frame, outputs[0])
     log.info("wrote %d beta rows for %d subjects", len(frame), len(subjects))
 
