@@ -25,8 +25,8 @@ musim:
                     ip_flexion_r, "mcp*", "pm*", "md*"]
     # The sagittal plane: MyoArm's y is backward, z up; the recorded x maps onto y, y onto z.
     axes: [1, 2]
-    # The middle of the hand's reachable workspace in that plane (16384 random poses): about
-    # 20 cm in front of the shoulder at its height. MyoArm's home pose (arm hanging) is at the
+    # The middle of the hand's reachable workspace in that plane (16384 random poses): 29 cm
+    # in front of the shoulder, at its height. MyoArm's home pose (arm hanging) is at the
     # edge of the workspace, where the 40 mm cycling circle would start out of reach.
     centre: auto
   # the committed controllers are arm26 ones: trained here
