@@ -17,6 +17,16 @@ data:
   extra_sessions: {}
   betas: null       # tidy beta table (TSV/CSV: subject, run, condition, fir_bin, roi, beta)
   lift: null        # tidy lift kinematics (TSV/CSV: see README)
+  # P2 on µSim's own files instead of the built-in cycling session (README, P2): set both
+  # paths, e.g. --config 'data={musim: {kinematics: /data/kin.pkl, neural: /data/neural.pkl}}'
+  musim:
+    kinematics: null
+    neural: null
+    marker: null          # the marker the hand tracks; null: the first of marker_names
+    scale_mm: 40.0        # mm per normalised unit ([-1, 1] -> 8 cm: the built-in circles' size)
+    time_step_s: 0.01     # the files' time base (µSim's 10 ms control step)
+    units: null           # recorded units kept (indices); null: all
+    task_values: null     # condition -> task scalar; null: the name if numeric, else the index
 
 synth:
   latent:
@@ -402,10 +412,13 @@ musim:
     checkpoint_every: 25
     log_every: 25
     eval_every: 25            # rounds between deterministic evaluations (training curves)
-    # The controller kept: the evaluated policy with the lowest MSE on the training speeds (the
-    # paper does not say; the evaluation swings between rounds: docs/measurements.md, musim).
-    # "last" keeps the last round's.
-    keep: best
+    # The controller kept: the last round's (the paper does not say). Not "best", the evaluated
+    # policy with the lowest MSE on the training speeds: those evaluations are the deterministic
+    # runs on the training speeds that kinematics.csv and delay.csv report, so the kept number
+    # would be the best of many draws of a swinging evaluation (µSim: 3.87 cm² kept, 17.3 the
+    # median of its 16 evaluations). The tables give the median and the last evaluations beside
+    # the kept one (musim.evaluations).
+    keep: last
     critic_input: observation # what the critics read: the policy's observation, or state
     delay_ramp_start: null    # delay curriculum start round; null: the full delay from round 0
     delay_ramp_rounds: 1      # rounds per added control step of delay (delay_ramp_start)
@@ -419,12 +432,22 @@ musim:
   # observation); a curriculum, µSim's training without delay for 150 rounds, then 10 ms more
   # every 100 rounds up to 60 ms at round 650; episodes end at 25 cm from the target, not 8;
   # 2000 rounds.
+  # keep: best on a controller: the committed file (musim.pretrained) was kept at its best
+  # evaluation on the training speeds, and retraining it with keep: last has not been done yet
+  # (workflow/checkpoints/musim/README.md); its tables say so beside the median and the last
+  # evaluations.
   controllers:
-    musim: {}
-    nusim: {nusim: true}
+    musim: {sac: {keep: best}}
+    nusim: {nusim: true, sac: {keep: best}}
     musim_delay:
       env: {delay_ms: 60.0, terminate_distance: 0.25}
-      sac: {critic_input: state, delay_ramp_start: 150, delay_ramp_rounds: 100, n_rounds: 2000}
+      sac: {critic_input: state, delay_ramp_start: 150, delay_ramp_rounds: 100, n_rounds: 2000,
+            keep: best}
+  evaluations:
+    # Beside each kept controller, kinematics.csv and delay.csv give the median of its training
+    # evaluations and the mean of the last last_k; it solved the task when more than half of
+    # those last_k are below the hand held still (motorloop.musim.evaluations).
+    last_k: 8
   nusim:
     # The recorded neurons (all of the session's, null, or the first n) follow the first RNN units
     # on the training speeds, each scaled to [0, 1] over them (min-max: the RNN's rates are tanh

@@ -129,13 +129,30 @@ def test_train_simulate_evaluate_write_the_stage_outputs_and_repeat_exactly(tmp_
     out = Namedlist(fromdict={"csv": str(tmp_path / "k.csv"), "nc": str(tmp_path / "k.nc")})
     controllers = {"musim": {"env": ENV, "sac": SAC, "nusim": None},
                    "again": {"env": ENV, "sac": SAC, "nusim": None}}
-    inputs = Namedlist([*map(str, activity), str(recordings)])  # as Snakemake flattens expand()
+    # as Snakemake flattens expand(): activity, curves, recordings
+    inputs = Namedlist([*map(str, activity), trained.curves, trained.curves, str(recordings)])
     inputs._set_name("activity", 0, 2)
-    inputs._set_name("recordings", 2)
+    inputs._set_name("curves", 2, 4)
+    inputs._set_name("recordings", 4)
     evaluate_musim(inputs, out,
-                   {"controllers": controllers, "task": TASK})
+                   {"controllers": controllers, "task": TASK, "last_k": 8})
     table = pd.read_csv(out.csv)
     assert table.controller.tolist() == ["musim"] * 5 + ["again"] * 5
+    # the training evaluations stand on the row of the training speeds only
+    evaluations = table[table.eval_n.notna()]
+    assert list(zip(evaluations.controller, evaluations.level, evaluations.split)) == [
+        ("musim", "split", "train"), ("again", "split", "train")]
+    row = evaluations.iloc[0]
+    assert row.kept_round == 2 and row.eval_n == 2 and row.eval_last_k == 2  # keep: last
+    # the kept controller's evaluation is the simulation the table reports on those speeds
+    # (same env, policy and seed): what makes keep: best a choice on a reported number
+    assert row.eval_mse_kept == pytest.approx(row.trained, rel=1e-5)
+    np.testing.assert_allclose(row.eval_mse_median, curves.eval_mse.median(), rtol=1e-5)
+    np.testing.assert_allclose(row.eval_mse_last_k, curves.eval_mse.mean(), rtol=1e-5)
+    below = float((curves.eval_mse < row.hold_still).mean())
+    assert row.eval_below_hold_still == pytest.approx(below)
+    assert row.solved == ("yes" if below > 0.5 else "no")
+    assert table.solved[table.eval_n.isna()].isna().all()  # empty in the CSV
     again = table[table.controller == "again"].drop(columns=["controller", "row"])
     table = table[table.controller == "musim"].drop(columns=["controller", "row"])
     pd.testing.assert_frame_equal(table, again.set_index(table.index))  # same activity, same scores

@@ -71,6 +71,8 @@ def _activity(rates, state=None, splits=SPLITS, delay_steps=0, hand_offset=0.0):
     ds = xr.Dataset({"rates": (NEURAL, rates),
                      "hand": (("condition", "time", "axis"), target + [hand_offset, 0.0]),
                      "target": (("condition", "time", "axis"), target),
+                     # 2 cm from every target point: holding still scores 4 cm^2
+                     "hand_start": (("condition", "axis"), np.tile([0.0, 0.02], (n_c, 1))),
                      "split": ("condition", np.asarray(splits)),
                      "speed_hz": ("condition", [0.5, 1.0, 1.5, 2.0][:n_c])},
                     coords={"condition": np.arange(n_c), "time": time})
@@ -103,8 +105,9 @@ def test_delay_table_finds_the_state_the_rnn_carries():
     assert row.loc[("present", "overall"), "r2_received_state"] < 0.99
     assert row.loc[("delayed", "overall"), "r2_received_state"] == pytest.approx(1.0, abs=1e-4)
     assert row.loc[("delayed", "overall"), "r2_present_state"] < 0.99
-    # 1 cm off the target all the time: 1 cm^2
+    # 1 cm off the target all the time: 1 cm^2; the hand held 2 cm off: 4 cm^2
     assert row.loc[("present", "seen"), "kinematic_mse"] == pytest.approx(1.0)
+    np.testing.assert_allclose(table.hold_still_mse, 4.0)
     assert row.loc[("delayed", "unseen"), "kinematic_mse"] == 0.0
     assert table.delay_ms.tolist() == [60.0] * 6
 
@@ -114,28 +117,67 @@ def _write(ds, path):
     return str(path)
 
 
+def _curves(path, eval_mse, kept_round):
+    """Training curves as train_musim writes them (NaN: a round without an evaluation)."""
+    ds = xr.Dataset({"eval_mse": ("round", np.asarray(eval_mse, dtype=float))},
+                    coords={"round": np.arange(len(eval_mse))}, attrs={"kept_round": kept_round})
+    write_artifact(ds, path, attrs_for("train_musim", {}, []))
+    return str(path)
+
+
+def _delay_outputs(path, name="delay"):
+    return Namedlist(fromdict={"csv": str(path / f"{name}.csv"), "nc": str(path / f"{name}.nc"),
+                               "summary": str(path / f"{name}_solved.rst")})
+
+
 def test_analyse_delay_reads_the_delay_from_the_simulation_and_refuses_nan(tmp_path):
     rng = np.random.default_rng(3)
     state = _state(rng)
     mix = rng.normal(size=(3, 10))
     delayed = _write(_activity(state @ mix, state, delay_steps=6), tmp_path / "d.nc")
     undelayed = _write(_activity(state @ mix, state), tmp_path / "u.nc")
-    out = Namedlist(fromdict={"csv": str(tmp_path / "delay.csv"), "nc": str(tmp_path / "d2.nc")})
-    analyse_delay(Namedlist(fromdict={"delayed": delayed, "undelayed": undelayed}), out,
-                  {"ridge_alpha": 1e-6})
+    nan = np.nan
+    # holding still scores 4 cm^2: the delayed controller's last 3 evaluations are all above
+    # it although its best (kept) one is below; µSim's last 3 are mostly below it
+    curves = {"delayed_curves": _curves(tmp_path / "dc.nc", [nan, 2.0, nan, 9.0, 5.0, 30.0], 2),
+              "undelayed_curves": _curves(tmp_path / "uc.nc", [50.0, 3.0, 1.0, 6.0], 4)}
+    out = _delay_outputs(tmp_path)
+    analyse_delay(Namedlist(fromdict={"delayed": delayed, "undelayed": undelayed, **curves}), out,
+                  {"ridge_alpha": 1e-6, "last_k": 3})
     table = pd.read_csv(out.csv)
     assert table.delay_steps.tolist() == [6, 6, 6, 0, 0, 0]
     undelayed_rows = table[table.controller == "musim"]
     np.testing.assert_allclose(undelayed_rows.r2_present_state, undelayed_rows.r2_received_state)
+    # the training evaluations on the rows of the training speeds, and only there
+    assert table.split[table.eval_n.notna()].tolist() == ["seen", "seen"]
+    seen = table[table.split == "seen"].set_index("controller")
+    assert seen.loc["musim_delay", "kept_round"] == 2
+    assert seen.loc["musim_delay", "eval_mse_kept"] == 2.0
+    assert seen.loc["musim_delay", "eval_mse_median"] == 7.0          # 2, 9, 5, 30
+    assert seen.loc["musim_delay", "eval_mse_last_k"] == pytest.approx(44 / 3, rel=1e-5)  # CSV: 6 digits
+    assert seen.loc["musim_delay", "eval_below_hold_still"] == 0.0
+    assert seen.loc["musim_delay", "solved"] == "no"
+    assert seen.loc["musim", "eval_below_hold_still"] == pytest.approx(2 / 3, rel=1e-5)
+    assert seen.loc["musim", "solved"] == "yes"
+    # the caption's sentences, computed from the same numbers
+    lines = open(out.summary, encoding="utf-8").read().splitlines()
+    assert len(lines) == 2
+    assert lines[0].startswith("- *musim_delay*: **no**: ") and "in 0 of its last 3" in lines[0]
+    assert "below holding still (4 cm²)" in lines[0]
+    assert lines[1].startswith("- *musim*: **yes**: ") and "in 2 of its last 3" in lines[1]
     bad = state.copy()
     bad[1, 5, 0] = np.nan
     broken = _write(_activity(state @ mix, bad, delay_steps=6), tmp_path / "bad.nc")
     with pytest.raises(InputError, match=r"bad.nc: state: 1 NaN/inf values, first at condition "
                                          r"position 1, time index 5"):
-        analyse_delay(Namedlist(fromdict={"delayed": broken, "undelayed": undelayed}),
-                      Namedlist(fromdict={"csv": str(tmp_path / "x.csv"),
-                                          "nc": str(tmp_path / "x.nc")}), {"ridge_alpha": 1e-6})
-    assert not (tmp_path / "x.csv").exists()
+        analyse_delay(Namedlist(fromdict={"delayed": broken, "undelayed": undelayed, **curves}),
+                      _delay_outputs(tmp_path, "x"), {"ridge_alpha": 1e-6, "last_k": 3})
+    no_kept = _write(xr.Dataset({"eval_mse": ("round", [1.0])}), tmp_path / "nk.nc")
+    with pytest.raises(InputError, match=r"nk.nc: kept_round: no kept round recorded"):
+        analyse_delay(Namedlist(fromdict={"delayed": delayed, "undelayed": undelayed,
+                                          **curves, "delayed_curves": no_kept}),
+                      _delay_outputs(tmp_path, "x"), {"ridge_alpha": 1e-6, "last_k": 3})
+    assert not list(tmp_path.glob("x*"))  # no partial output
 
 
 def _session(tmp_path, rates, emg):

@@ -293,14 +293,43 @@ def rendered(request, tmp_path_factory):
     (workdir / "workflow").symlink_to(ROOT / "workflow")
     captions, front, stage_of_rule = _report_outputs(workdir, PROFILES[request.param])
     _write_widest_front_page_table(stage_of_rule, workdir / "results/report/stage_times_front.csv")
+    _write_included_results(workdir)
     return workdir, captions, front
 
 
-def test_every_caption_renders_without_a_docutils_message(rendered):
-    _, captions, _ = rendered
+def _write_included_results(workdir: Path) -> None:
+    """The results a caption includes (``.. include::`` from the working folder), as the run
+    writes them: the delay experiment's sentences on whether each controller solved the task,
+    one solved and one not, made by the step's own function."""
+    from motorloop.io.artifacts import write_text
+    from motorloop.musim.evaluations import solved_sentence
+
+    rows = [("musim_delay", False, 0.25), ("musim", True, 0.875)]
+    write_text(workdir / "results/p2_musim/tables/delay_solved.rst", "".join(
+        "- " + solved_sentence(name, {"solved": solved, "eval_last_k": 8, "eval_n": 16,
+                                      "eval_below_hold_still": below, "eval_mse_kept": 36.9,
+                                      "eval_mse_median": 94.6, "eval_mse_last_k": 80.0,
+                                      "kept_round": 2000}, 31.5) + "\n"
+        for name, solved, below in rows))
+
+
+def test_every_caption_renders_without_a_docutils_message(rendered, monkeypatch):
+    workdir, captions, _ = rendered
+    monkeypatch.chdir(workdir)  # captions include results from the working folder
     problems = {output: messages for output, (_, rst) in captions.items()
                 for messages in [_render_rst(rst)[1]] if messages}
     assert not problems, "\n".join(f"{out}:\n{msg}" for out, msg in problems.items())
+
+
+def test_the_delay_caption_says_whether_each_controller_solved_the_task(rendered, monkeypatch):
+    workdir, captions, _ = rendered
+    monkeypatch.chdir(workdir)
+    body, _ = _render_rst(captions["results/p2_musim/tables/delay.csv"][1])
+    text = re.sub(r"<[^>]+>", "", unescape(body))
+    assert "Did each controller solve the task?" in text
+    assert re.search(r"musim_delay: no: its MSE on the training speeds was below holding still "
+                     r"\(31.5 cm²\) in 2 of its last 8 evaluations", text), text
+    assert "musim: yes: " in text
 
 
 def test_the_front_page_renders_without_a_docutils_message_and_shows_the_stage_table(
@@ -501,11 +530,13 @@ def test_no_caption_and_not_the_front_page_shows_a_docutils_message(report):
 
 
 @pytest.mark.workflow
-def test_the_captions_rendered_without_a_run_are_the_reports(report, tmp_path):
+def test_the_captions_rendered_without_a_run_are_the_reports(report, tmp_path, tiny_run,
+                                                            monkeypatch):
     """The unit tests above render the captions as `snakemake --report` does."""
     results, _ = report
     captions, _, _ = _report_outputs(tmp_path, PROFILES["tiny"])
     assert set(captions) == set(results)
+    monkeypatch.chdir(tiny_run)  # what the captions include is the run's
     for path, (_, rst) in captions.items():
         assert _render_rst(rst)[0] == results[path]["caption"], path
 

@@ -239,9 +239,11 @@ _check_musim_controllers()
 
 
 def musim_train_inputs(wildcards):
-    """The recordings, and the committed controller when the run loads one (use_pretrained)."""
+    """The recordings, and the committed controller when the run loads one (use_pretrained;
+    never on µSim's own data: the committed ones tracked the built-in cycling session)."""
     inputs = {"recordings": musim_recordings()}
-    path = MUSIM["pretrained"].get(wildcards.controller) if MUSIM["use_pretrained"] else None
+    loads = MUSIM["use_pretrained"] and not MUSIM_DATA
+    path = MUSIM["pretrained"].get(wildcards.controller) if loads else None
     if path:
         inputs["pretrained"] = path
     return inputs
@@ -254,8 +256,34 @@ def musim_first(wildcards):
     return 50 if wildcards.session == MUSIM["session"] else 0
 
 
+# µSim's own data format (data.musim: kinematics and neural pickles), read by ingest_musim_data
+# into the P2 stage's recordings instead of the built-in cycling session; None: that session
+def _musim_data():
+    block = config["data"]["musim"]
+    given = [key for key in ("kinematics", "neural") if block[key]]
+    if len(given) == 1:
+        other = "neural" if given == ["kinematics"] else "kinematics"
+        raise ValueError(f"config data.musim.{other}: missing; µSim's format needs both files "
+                         f"(data.musim.{given[0]} is {block[given[0]]})")
+    return block if given else None
+
+
+MUSIM_DATA = _musim_data()
+MUSIM_DATA_RECORDINGS = "results/p2_musim/data/recordings.nc"
+# the recordings' name in the P2 artifacts and checkpoints' metadata
+MUSIM_SESSION = "data.musim" if MUSIM_DATA else MUSIM["session"]
+
+
 def musim_recordings():
-    """The preprocessed cycling session whose hand paths the µSim controller tracks."""
+    """The preprocessed cycling session whose hand paths the µSim controller tracks, or µSim's
+    own data (data.musim) in the same schema."""
+    if MUSIM_DATA:
+        return MUSIM_DATA_RECORDINGS
+    return musim_session_recordings()
+
+
+def musim_session_recordings():
+    """The preprocessed cycling session musim.session (built-in or data.nwb)."""
     session = MUSIM["session"]
     if session not in sessions_of("cycling"):
         raise ValueError(f"config musim.session: {session!r} is not a cycling session "

@@ -8,6 +8,9 @@ CROSS_TARGETS = [
     *expand("results/cross_paradigm/figure.{ext}", ext=("png", "nc")),
 ]
 CROSS_CATEGORY = "Across paradigms"
+if MUSIM_DATA:  # its cycling rows need the open-loop RNN, trained on EMG µSim's format lacks
+    sys.stderr.write("data.musim: the cross-paradigm table is not made (no EMG)\n")
+    CROSS_TARGETS = []
 
 from motorloop.cross_paradigm.scores import METRICS, metric_options
 

@@ -17,8 +17,65 @@ if "nusim" in MUSIM_CONTROLLERS:
                       "results/p2_musim/figures/fig3.png"]
 if "musim_delay" in MUSIM_CONTROLLERS:
     MUSIM_TARGETS += expand("results/p2_musim/tables/delay.{ext}", ext=("csv", "nc"))
+# µSim's own data format (data.musim) has no EMG, no hand velocity and no cycling speeds: the
+# results that need them are left out of the run, and the run says which.
+MUSIM_NEEDS = {
+    "EMG or hand velocity": ("neural_fit", "nusim_fit", "fig2", "fig3"),
+    "cycling speeds (musim.ablations.figure_speeds, stacked ellipses)": ("fig4",
+                                                                          "ellipses_musim"),
+}
+if MUSIM_DATA:
+    import sys
+
+    for reason, names in MUSIM_NEEDS.items():
+        left_out = [t for t in MUSIM_TARGETS if any(name in t for name in names)]
+        MUSIM_TARGETS = [t for t in MUSIM_TARGETS if t not in left_out]
+        sys.stderr.write(f"data.musim: µSim's format has no {reason}: not made: "
+                         f"{', '.join(left_out)}\n")
 # the controllers that train_musim and simulate_musim make (other rules name other files)
 MUSIM_CONTROLLER_NAMES = "|".join(MUSIM_CONTROLLERS)
+
+
+# data.musim: µSim's kinematics and neural pickles as the stage's recordings (the schema of a
+# preprocessed session, with each condition's split and task scalar)
+rule ingest_musim_data:
+    input:
+        kinematics=lambda wildcards: MUSIM_DATA["kinematics"],
+        neural=lambda wildcards: MUSIM_DATA["neural"],
+    output:
+        MUSIM_DATA_RECORDINGS,
+    log:
+        "results/logs/ingest_musim_data/recordings.log",
+    benchmark:
+        "results/benchmarks/ingest_musim_data/recordings.tsv"
+    params:
+        musim_data=lambda wildcards: {k: v for k, v in MUSIM_DATA.items()
+                                      if k not in ("kinematics", "neural")},
+        code=code_version("ingest_musim_data"),
+    conda:
+        ENV
+    script:
+        RUN_STEP
+
+
+# The cycling session in µSim's format: the files the workflow tests read through data.musim
+# (tests/workflow/test_musim_data_workflow.py); no target of the run.
+rule export_musim_data:
+    input:
+        recordings=musim_session_recordings(),
+    output:
+        kinematics="results/data/musim_format/kinematics.pkl",
+        neural="results/data/musim_format/neural.pkl",
+    log:
+        "results/logs/export_musim_data/musim_format.log",
+    params:
+        task=MUSIM_TASK,
+        axes=[0, 1],                # the built-in paths' two channels: x and y, z unused (NaN)
+        code=code_version("export_musim_data"),
+    conda:
+        ENV
+    script:
+        RUN_STEP
 
 
 rule train_musim:
@@ -39,7 +96,7 @@ rule train_musim:
     # first, they run beside the P1 and P3 jobs instead of after them.
     priority: 50
     params:
-        session=MUSIM["session"],
+        session=MUSIM_SESSION,
         controller="{controller}",
         env=lambda wc: musim_controller(wc.controller)["env"],
         sac=lambda wc: musim_controller(wc.controller)["sac"],
@@ -67,7 +124,7 @@ rule simulate_musim:
     benchmark:
         "results/benchmarks/simulate_musim/{controller}.tsv"
     params:
-        session=MUSIM["session"],
+        session=MUSIM_SESSION,
         controller="{controller}",
         env=lambda wc: musim_controller(wc.controller)["env"],
         task=MUSIM_TASK,
@@ -83,6 +140,9 @@ rule evaluate_musim:
     input:
         activity=expand("results/p2_musim/activity/{controller}.nc",
                         controller=MUSIM_CONTROLLERS),
+        # the training evaluations, summarised beside the kept controller
+        curves=expand("results/p2_musim/models/{controller}_curves.nc",
+                      controller=MUSIM_CONTROLLERS),
         recordings=musim_recordings(),
     output:
         csv=report("results/p2_musim/tables/kinematics.csv", caption="../report/musim_kinematics.rst",
@@ -95,6 +155,7 @@ rule evaluate_musim:
     params:
         controllers={name: musim_controller(name) for name in MUSIM_CONTROLLERS},
         task=MUSIM_TASK,
+        last_k=MUSIM["evaluations"]["last_k"],
         code=code_version("evaluate_musim"),
     conda:
         ENV
@@ -116,7 +177,7 @@ rule train_openloop:
     benchmark:
         "results/benchmarks/train_openloop/openloop.tsv",
     params:
-        session=MUSIM["session"],
+        session=MUSIM_SESSION,
         task=MUSIM_TASK,
         openloop=MUSIM["openloop"],
         code=code_version("train_openloop"),
@@ -176,16 +237,21 @@ rule analyse_delay:
     input:
         delayed="results/p2_musim/activity/musim_delay.nc",
         undelayed="results/p2_musim/activity/musim.nc",
+        delayed_curves="results/p2_musim/models/musim_delay_curves.nc",
+        undelayed_curves="results/p2_musim/models/musim_curves.nc",
     output:
         csv=report("results/p2_musim/tables/delay.csv", caption="../report/musim_delay.rst",
                    category=P2_CATEGORY, subcategory="Tables", labels={"table": "delay"}),
         nc="results/p2_musim/tables/delay.nc",
+        # whether each controller solved the task, as sentences the caption includes
+        summary="results/p2_musim/tables/delay_solved.rst",
     log:
         "results/logs/analyse_delay/delay.log",
     benchmark:
         "results/benchmarks/analyse_delay/delay.tsv"
     params:
         ridge_alpha=MUSIM["analysis"]["ridge_alpha"],
+        last_k=MUSIM["evaluations"]["last_k"],
         code=code_version("analyse_delay"),
     conda:
         ENV
@@ -316,7 +382,7 @@ rule ablate_musim:
     benchmark:
         "results/benchmarks/ablate_musim/ablations.tsv",
     params:
-        session=MUSIM["session"],
+        session=MUSIM_SESSION,
         env=MUSIM_ABLATED["env"],
         task=MUSIM_TASK,
         seed=MUSIM_ABLATED["sac"]["seed"],

@@ -147,6 +147,18 @@ properties:
             subject: {type: string, description: subject name (as in the session counts of synth.sessions)}
       betas: {type: [string, "null"], default: null, description: "P3 tidy FIR beta table (TSV/CSV: subject, run, condition, fir_bin, roi, beta); null = built-in"}
       lift: {type: [string, "null"], default: null, description: "P3 tidy lift kinematics table (TSV/CSV, 150 Hz traces with trial metadata); null = built-in"}
+      musim:
+        type: object
+        additionalProperties: false
+        description: "P2 on µSim's own data format instead of the built-in cycling session (motorloop.io.musim_data): 'train' conditions are trained, 'test' ones tested; kinematics and neural null = the cycling session musim.session"
+        properties:
+          kinematics: {type: [string, "null"], minLength: 1, default: null, description: "pickle {'marker_names': [...], 'train': {condition: array (n_markers, 3, T)}, 'test': {...}}, each axis normalised to [-1, 1], an unused axis all NaN (null: not used)"}
+          neural: {type: [string, "null"], minLength: 1, default: null, description: "pickle {'train': {condition: array (T, n_units)}, 'test': {...}}: firing rates on the kinematics' time base (null: not used)"}
+          marker: {type: [string, "null"], default: null, description: "the marker the hand tracks (null: the first of marker_names)"}
+          scale_mm: {type: number, exclusiveMinimum: 0, default: 40.0, description: "mm per normalised unit: [-1, 1] spans 8 cm at 40, the built-in cycling circles"}
+          time_step_s: {type: number, exclusiveMinimum: 0, default: 0.01, description: "the files' time base, s per sample (µSim's 10 ms control step)"}
+          units: {type: [array, "null"], items: {type: integer, minimum: 0}, minItems: 1, default: null, description: "recorded units kept (indices into n_units; null: all): the ones ηµSim is constrained by and the comparisons use"}
+          task_values: {type: [object, "null"], additionalProperties: {type: number}, default: null, description: "condition -> the task scalar the controller sees (null: the condition's name if every name is a number, else its index, train conditions first)"}
   synth:
     type: object
     additionalProperties: false
@@ -555,9 +567,16 @@ properties:
     type: object
     additionalProperties: false
     description: P2 µSim (§2.1, §3.2-3.13), a SAC-trained controller tracking the recorded cycling kinematics
-    required: [session, env, task, sac, openloop, analysis, controllers, onset_ms, jpca, ellipses, ablations, reaching]
+    required: [session, env, task, sac, evaluations, openloop, analysis, controllers, onset_ms, jpca, ellipses, ablations, reaching]
     properties:
       session: {type: string, minLength: 1, description: the cycling session whose preprocessed hand_pos the hand tracks}
+      evaluations:
+        type: object
+        additionalProperties: false
+        required: [last_k]
+        description: "what kinematics.csv and delay.csv report of each controller's training evaluations (eval_mse on the training speeds every musim.sac.eval_every rounds) beside the kept one (motorloop.musim.evaluations)"
+        properties:
+          last_k: {type: integer, minimum: 1, default: 8, description: "the last k evaluations: their mean MSE is reported, and a controller solved the task when more than half of them are below holding still"}
       env:
         type: object
         additionalProperties: false
@@ -667,7 +686,7 @@ properties:
           checkpoint_every: {type: integer, minimum: 1, default: 25, description: rounds between resume checkpoints}
           log_every: {type: integer, minimum: 1, default: 25, description: rounds between progress lines in the log}
           eval_every: {type: integer, minimum: 0, default: 25, description: rounds between deterministic evaluations (0 never)}
-          keep: {type: string, enum: [last, best], default: best, description: "the controller kept: the last round's policy, or the evaluated one with the lowest MSE on the training speeds (needs eval_every)"}
+          keep: {type: string, enum: [last, best], default: last, description: "the controller kept: the last round's policy (default), or the evaluated one with the lowest MSE on the training speeds (needs eval_every; that evaluation is the one kinematics.csv reports on the training speeds, so best is selected on a reported number)"}
       controllers:
         type: object
         description: "the controllers trained: name -> changes to musim.env and musim.sac; nusim: true constrains RNN units to the recorded neurons (ηµSim, musim.nusim)"

@@ -174,6 +174,16 @@ def write_table(ds: xr.Dataset, csv_path: str | os.PathLike, nc_path: str | os.P
     os.replace(tmp, csv_path)
 
 
+def write_text(path: str | os.PathLike, text: str) -> None:
+    """Write a small text result (e.g. a reStructuredText fragment that a report caption
+    includes) atomically: temporary file in the same folder, then rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
 def read_artifact(
     path: str | os.PathLike,
     dims: Mapping[str, Iterable[str]] | None = None,

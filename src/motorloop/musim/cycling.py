@@ -20,10 +20,11 @@ import xarray as xr
 
 from motorloop.errors import InputError
 
-__all__ = ["SPLITS", "condition_speeds", "kinematics_table", "neural_fit_table",
-           "seen_unseen_groups", "speed_splits"]
+__all__ = ["SPLITS", "condition_speeds", "condition_splits", "kinematics_table",
+           "neural_fit_table", "seen_unseen_groups", "speed_splits"]
 
-SPLITS = ("train", "interpolated", "extrapolated")
+# test: a condition of µSim's own data format (data.musim) that is only tested
+SPLITS = ("train", "interpolated", "extrapolated", "test")
 
 
 def speed_splits(speeds_hz: Sequence[float], train: Sequence[int],
@@ -71,6 +72,22 @@ def condition_speeds(recordings: xr.Dataset, task: Mapping, path) -> np.ndarray:
         raise InputError(path, "condition", f"{recordings.sizes['condition']} conditions, the "
                          f"config gives {speeds.size} speeds (musim.task.speeds_hz)")
     return speeds
+
+
+def condition_splits(recordings: xr.Dataset, task: Mapping, path) -> tuple[np.ndarray,
+                                                                             list[str]]:
+    """Each condition's task scalar and split.
+
+    Recordings in µSim's own format (``data.musim``, :func:`motorloop.io.musim_data.
+    read_musim_data`) carry both (``task_value``, ``split``: its train and test conditions);
+    for a cycling session they are the config's speeds (:func:`condition_speeds`) and the splits
+    that its training speeds give (:func:`speed_splits`).
+    """
+    if "split" in recordings and "task_value" in recordings:
+        return (recordings["task_value"].values.astype(float),
+                [str(s) for s in recordings["split"].values])
+    speeds = condition_speeds(recordings, task, path)
+    return speeds, speed_splits(speeds, task["train_speeds"])
 
 
 def seen_unseen_groups(splits: np.ndarray) -> list[tuple[str, np.ndarray]]:

@@ -3,7 +3,7 @@ represent the present state?
 
 Ridge regression from the RNN activity at step t to the undelayed observation s_t and to the
 delayed one s_{t - Δ} it received, each speed predicted from the others, next to the
-controller's kinematic MSE.
+controller's kinematic MSE and that of the hand held still at its start.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from motorloop.analysis.lra import ridge_lra
 from motorloop.errors import InputError
 from motorloop.musim.activity import check_finite
 from motorloop.musim.cycling import seen_unseen_groups
-from motorloop.train.musim_rollout import kinematic_mse
+from motorloop.train.musim_rollout import hold_still_mse, kinematic_mse
 
 __all__ = ["delay_table"]
 
@@ -36,14 +36,14 @@ def _standardised(state: np.ndarray, path) -> tuple[np.ndarray, np.ndarray]:
 
 def delay_table(activity: dict[str, xr.Dataset], delay_steps: dict[str, int], paths: dict,
                 ridge_alpha: float) -> pd.DataFrame:
-    """Kinematic MSE and the R² of the present and the delayed state from the RNN, per
-    controller and split.
+    """Kinematic MSE (beside holding still) and the R² of the present and the delayed state
+    from the RNN, per controller and split.
 
     Parameters
     ----------
     activity : dict of str to xarray.Dataset
         Simulations in the recordings' schema (``rates``, ``state``, ``hand``, ``target``,
-        ``split``).
+        ``hand_start``, ``split``).
     delay_steps : dict of str to int
         Each controller's feedback delay in control steps.
     paths : dict of str to path
@@ -66,12 +66,13 @@ def delay_table(activity: dict[str, xr.Dataset], delay_steps: dict[str, int], pa
             prediction = ridge_lra(source, xr.DataArray(target, dims=_NEURAL),
                                    "leave_one_condition_out", ridge_alpha)["prediction"].values
             scores[key] = (prediction, target)
-        mse = kinematic_mse(ds).values
+        mse, still = kinematic_mse(ds).values, hold_still_mse(ds).values
         for split, index in seen_unseen_groups(ds["split"].values.astype(str)):
             if index.size == 0:
                 continue
             row = {"controller": name, "delay_ms": float(ds.attrs["delay_ms"]),
-                   "delay_steps": lag, "split": split, "kinematic_mse": float(mse[index].mean())}
+                   "delay_steps": lag, "split": split, "kinematic_mse": float(mse[index].mean()),
+                   "hold_still_mse": float(still[index].mean())}
             for key, (prediction, target) in scores.items():
                 # variance-weighted over standardised features = their mean R² on the pool
                 e = ((prediction[index] - target[index]) ** 2).sum()

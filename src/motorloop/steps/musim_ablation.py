@@ -28,19 +28,20 @@ def ablate_musim(inputs, outputs, params):
     """The configured controller intact and with each ablation on every recorded speed: the
     activity of every run (``ablation`` x condition x time x unit) and the ablations table."""
     from motorloop.musim.ablation import ablation_activity, ablation_plan, ablation_table, jpca_fits
-    from motorloop.musim.cycling import condition_speeds, speed_splits
+    from motorloop.musim.cycling import condition_splits
     from motorloop.musim.environments import check_observation, recorded_env
+    from motorloop.steps.musim import env_for_recordings
 
     settings = params["ablations"]
     recordings = read_recordings(inputs.recordings)
-    speeds = condition_speeds(recordings, params["task"], inputs.recordings)
-    splits = speed_splits(speeds, params["task"]["train_speeds"])
-    env = recorded_env(recordings, speeds, params["env"], inputs.recordings)
+    speeds, splits = condition_splits(recordings, params["task"], inputs.recordings)
+    block = env_for_recordings(params["env"], recordings)
+    env = recorded_env(recordings, speeds, block, inputs.recordings)
     plan = ablation_plan(settings["removed"], env.obs_slices)
     policy = read_policy(inputs.model)
     check_observation(policy, env, inputs.model)
     activity = ablation_activity(policy, env, plan, settings["removed"], params["seed"],
-                                 recordings, speeds, splits, params["env"])
+                                 recordings, speeds, splits, block)
     activity.attrs.update(model=settings["controller"], task="cycling",
                           recordings=params["session"])
     table = ablation_table(activity, jpca_fits(activity["rates"], settings["jpca"]))

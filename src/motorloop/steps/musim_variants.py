@@ -15,7 +15,7 @@ import pandas as pd
 import xarray as xr
 
 from motorloop.errors import InputError
-from motorloop.io.artifacts import read_artifact, write_artifact, write_table
+from motorloop.io.artifacts import read_artifact, write_artifact, write_table, write_text
 from motorloop.musim.activity import on_activity_grid
 from motorloop.steps._common import attrs_for
 from motorloop.steps._musim import read_unit_rates
@@ -50,14 +50,20 @@ def compare_nusim(inputs, outputs, params):
 
 
 def analyse_delay(inputs, outputs, params):
-    """The delay experiment (P2 §2.6): kinematics with 60 ms old feedback, and how well the RNN
-    represents the present state rather than the delayed one it receives."""
+    """The delay experiment (P2 §2.6): kinematics with 60 ms old feedback beside holding still,
+    how well the RNN represents the present state rather than the delayed one it receives, and
+    whether each controller solved the task by the end of its training
+    (:func:`motorloop.musim.evaluations.evaluation_summary` of its training curves, on the row
+    of the training speeds; ``outputs.summary``: the same as sentences for the caption)."""
     from motorloop.musim.delay import delay_table
+    from motorloop.musim.evaluations import solved_sentence
+    from motorloop.steps.musim import read_evaluations, solved_label
 
     dims = {"rates": _NEURAL, "state": ("condition", "time", "feature"),
             "hand": ("condition", "time", "axis"), "target": ("condition", "time", "axis"),
-            "split": ("condition",)}
+            "hand_start": ("condition", "axis"), "split": ("condition",)}
     paths = {"musim_delay": inputs.delayed, "musim": inputs.undelayed}
+    curves = {"musim_delay": inputs.delayed_curves, "musim": inputs.undelayed_curves}
     activity = {name: read_artifact(path, dims=dims) for name, path in paths.items()}
     lags = {}
     for name, ds in activity.items():
@@ -66,13 +72,28 @@ def analyse_delay(inputs, outputs, params):
                              "by simulate_musim)")
         lags[name] = int(ds.attrs["delay_steps"])
     table = delay_table(activity, lags, paths, params["ridge_alpha"])
+    seen = (table.split == "seen").to_numpy()
+    sentences = []
+    for name in paths:  # the delayed controller first: the experiment's question
+        row = seen & (table.controller == name).to_numpy()
+        hold_still = float(table.loc[row, "hold_still_mse"].iloc[0])
+        summary = read_evaluations(curves[name], params["last_k"], hold_still, name)
+        for column, value in summary.items():
+            if column not in table:
+                table[column] = "" if column == "solved" else np.nan
+            table.loc[row, column] = solved_label(value) if column == "solved" else float(value)
+        sentences.append(solved_sentence(name, summary, hold_still))
     for row in table.itertuples():
-        log.info("%s (%g ms) %s: MSE %.3g cm2, R2 present state %.3f, received state %.3f",
-                 row.controller, row.delay_ms, row.split, row.kinematic_mse,
-                 row.r2_present_state, row.r2_received_state)
+        log.info("%s (%g ms) %s: MSE %.3g cm2 (hold still %.3g), R2 present state %.3f, "
+                 "received state %.3f", row.controller, row.delay_ms, row.split,
+                 row.kinematic_mse, row.hold_still_mse, row.r2_present_state,
+                 row.r2_received_state)
     ds = xr.Dataset.from_dataframe(table.rename_axis("row"))
-    ds["kinematic_mse"].attrs["units"] = "cm^2"
+    for name in ("kinematic_mse", "hold_still_mse", "eval_mse_kept", "eval_mse_median",
+                 "eval_mse_last_k"):
+        ds[name].attrs["units"] = "cm^2"
     write_table(ds, outputs.csv, outputs.nc, attrs_for("analyse_delay", params, inputs))
+    write_text(outputs.summary, "".join(f"- {line}\n" for line in sentences))
 
 
 def plot_musim_fig3(inputs, outputs, params):
