@@ -17,7 +17,7 @@
 # Here the TDM error is almost a linear function of the CVaR and DTDM errors (R² 0.98; their
 # correlations over the 16 subjects: TDM-CVaR 0.91, TDM-DTDM 0.74, CVaR-DTDM 0.43), so R² of
 # 0.46 and 0.55 with CVaR and DTDM force one of about 0.6 with TDM (rho' C^-1 rho = 2.1 > 1 for
-# all three); the CVaR R² follows from the errors (stats.csv).
+# all three); the CVaR R² follows from the errors (least squares 0.21 in stats.csv).
 # rotation_effect (the mean size) is 4x the default so that the noise floor of the measured
 # distances (about 0.1 beta units of size) shifts the measured t by ~2.5 % only.
 # The pre-lift bins have no deviation: the paper's pre-lift t (-1.57, p 0.14) is not configured.

@@ -1,6 +1,7 @@
 """P3 parameter recovery (profiles/p3_recovery.yaml): the generator is configured from the
-paper's distance Weibulls, rotation-state A², lift-bin beta t and relation R², and the P3 stage
-recovers each within its confidence interval.
+paper's distance Weibulls, rotation-state A², lift-bin beta t and the TDM and DTDM relation R²,
+and the P3 stage recovers each within its confidence interval. The paper's CVaR R² is not
+configured: these subjects' errors rule out the three R² together (tested below).
 
 This is recovery, not reproduction: it shows that the pipeline would find the paper's numbers
 in data that have them, not that the built-in data have them.
@@ -11,25 +12,33 @@ import subprocess
 import numpy as np
 import pandas as pd
 import pytest
+import xarray as xr
 import yaml
 from tests.workflow.conftest import SNAKEMAKE
 
 from motorloop.dtdm.summary import read_paper_values
+from motorloop.synth.betas import deviation_targets
 
 pytestmark = pytest.mark.workflow
 
 STATS = "results/p3_dtdm/tables/stats.csv"
+ERRORS = "results/p3_dtdm/behaviour/error_weibulls.nc"
 
 
 @pytest.fixture(scope="module")
-def recovery_stats(repo_copy, tmp_path_factory):
+def recovery_run(repo_copy, tmp_path_factory):
     workdir = tmp_path_factory.mktemp("p3_recovery")
     cmd = [*SNAKEMAKE, "--snakefile", str(repo_copy / "Snakefile"), "--directory", str(workdir),
            "--configfile", str(repo_copy / "profiles" / "p3_recovery.yaml"), "--cores", "2",
            STATS]
     result = subprocess.run(cmd, capture_output=True, text=True)
     assert result.returncode == 0, f"snakemake failed:\n{result.stdout}\n{result.stderr}"
-    return pd.read_csv(workdir / STATS).set_index(["result", "quantity"])
+    return workdir
+
+
+@pytest.fixture(scope="module")
+def recovery_stats(recovery_run):
+    return pd.read_csv(recovery_run / STATS).set_index(["result", "quantity"])
 
 
 def test_every_paper_value_has_a_within_ci_entry(recovery_stats):
@@ -86,24 +95,38 @@ def _configured_r2(repo_copy):
     return profile["synth"]["betas"]["deviation_model"]["r2"]
 
 
-@pytest.mark.parametrize("relation", ["tdm", "cvar", "dtdm"])
-def test_the_papers_relation_r2_is_within_its_ci(recovery_stats, relation):
-    r2 = recovery_stats.loc[(f"{relation}_vs_beta_deviation", "r2_all")]
-    assert r2["ci_low"] <= r2["value"] < r2["ci_high"]
-    assert r2["within_ci"] == 1.0, r2.to_dict()
-
-
 @pytest.mark.parametrize("relation", ["tdm", "dtdm"])
-def test_the_configured_relation_r2_is_recovered(recovery_stats, repo_copy, relation):
-    # the generator sets the sizes' R² with each configured error in these very subjects; the
-    # least-squares R² of the measured deviations keeps it (the measurement is affine in the
-    # size), and the RANSAC line's R² on all subjects can only be lower
+def test_the_configured_relation_r2_is_recovered_within_its_ci(recovery_stats, repo_copy,
+                                                                relation):
+    # the generator sets the sizes' R² with each configured error in these very subjects
     target = _configured_r2(repo_copy)[relation]
     rows = recovery_stats.xs(f"{relation}_vs_beta_deviation", level="result")
-    assert target == rows.loc["r2_all", "paper_value"]
+    r2 = rows.loc["r2_all"]
+    assert target == r2["paper_value"]
+    assert r2["ci_low"] <= r2["value"] < r2["ci_high"]
+    assert r2["within_ci"] == 1.0, r2.to_dict()
+    # the least-squares R² of the measured deviations keeps the target (the measurement is
+    # affine in the size), and the RANSAC line's R² on all subjects can only be lower
     assert rows.loc["r2_ols", "value"] == pytest.approx(target, abs=0.05)
-    assert rows.loc["r2_all", "value"] <= rows.loc["r2_ols", "value"] + 1e-9
+    assert r2["value"] <= rows.loc["r2_ols", "value"] + 1e-9
     assert rows.loc["slope_ols", "value"] > 0
+
+
+def test_the_papers_three_r2_are_ruled_out_by_the_subjects_errors(recovery_run, repo_copy):
+    # why the profile leaves the CVaR R² out: with these subjects' errors no deviation has the
+    # paper's three R² at once (the TDM error is nearly a linear function of the other two), so
+    # the generator refuses them; the two configured ones it accepts
+    errors = xr.open_dataset(recovery_run / ERRORS)
+    columns = {k: errors[f"{k}_error"].values for k in ("tdm", "cvar", "dtdm")}
+    paper = read_paper_values()
+    r2 = {k: paper[(f"{k}_vs_beta_deviation", "r2_all")] for k in columns}
+    t = paper[("beta_ttest_lift", "t")]
+    with pytest.raises(ValueError, match="rho' C\\^-1 rho"):
+        deviation_targets(np.column_stack(list(columns.values())), list(r2.values()), t, seed=0)
+    configured = _configured_r2(repo_copy)
+    assert set(configured) == {"tdm", "dtdm"}
+    deviation_targets(np.column_stack([columns[k] for k in configured]),
+                      list(configured.values()), t, seed=0)
 
 
 def test_dtdm_explains_the_deviations_best(recovery_stats):

@@ -75,9 +75,11 @@ def _deviation_from_errors(path, n_subjects: int, model: dict, seed: int) -> np.
     kinds = list(model["r2"])
     e = np.column_stack([errors[f"{k}_error"].sel(subject=names).values for k in kinds])
     sizes = deviation_targets(e, [model["r2"][k] for k in kinds], model["t"], seed)
-    for k, column in zip(kinds, e.T):
-        log.info("deviation sizes vs %s error: R2 %.3f (target %.3f)", k,
-                 np.corrcoef(sizes, column)[0, 1] ** 2, model["r2"][k])
+    for k in ("tdm", "cvar", "dtdm"):  # an error left out gets what the others imply
+        column = errors[f"{k}_error"].sel(subject=names).values
+        log.info("deviation sizes vs %s error: R2 %.3f (%s)", k,
+                 np.corrcoef(sizes, column)[0, 1] ** 2,
+                 f"target {model['r2'][k]:.3f}" if k in model["r2"] else "not configured")
     log.info("deviation sizes: mean / sd * sqrt(n) = %.3f (target |t| %.3f)",
              sizes.mean() / sizes.std(ddof=1) * np.sqrt(sizes.size), abs(model["t"]))
     return sizes
