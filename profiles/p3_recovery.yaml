@@ -10,7 +10,7 @@
 # (motorloop.synth.lift.calibrate_subject_offset; the within-subject distances, and so the
 # Weibulls, do not change).
 # The betas follow the lift data: each subject's rotation deviation is sized from its errors as
-# the P3 stage fits them (results/p3_dtdm/behaviour/error_weibulls.nc), so that in these 16
+# the P3 stage fits them (from results/p3_dtdm/behaviour/lift_states.nc), so that in these 16
 # subjects the sizes have the paper's R² with the TDM and DTDM errors (Fig 7: 0.44, 0.55) and
 # the paper's lift-bin t (§3.3: -8.74; motorloop.synth.betas.deviation_targets).
 # The paper's CVaR R² (0.46) is not configured: it cannot be had together with the other two.

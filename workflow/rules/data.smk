@@ -30,8 +30,10 @@ rule synthesize_nwb:
 rule synthesize_betas:
     input:
         # the recovery design (synth.betas.deviation_model) sizes each subject's rotation
-        # deviation from its behavioural errors, so the betas follow the P3 error fits
-        **({"errors": "results/p3_dtdm/behaviour/error_weibulls.nc"}
+        # deviation from its behavioural errors, fitted here from the P3 lift states (not read
+        # from error_weibulls.nc, whose tests and intervals would hold the betas back)
+        **({"states": "results/p3_dtdm/behaviour/lift_states.nc",
+            "counts": "results/p3_dtdm/tables/lift_exclusions.nc"}
            if config["synth"]["betas"].get("deviation_model") else {}),
     output:
         "results/data/betas.tsv",
@@ -42,6 +44,8 @@ rule synthesize_betas:
     params:
         subjects=config["synth"]["subjects"],
         betas=config["synth"]["betas"],
+        cvar_alpha=(config["dtdm"]["cvar_alpha"]
+                    if config["synth"]["betas"].get("deviation_model") else None),
         seed=config["seed"],
         code=code_version("synthesize_betas"),
     conda:

@@ -272,7 +272,7 @@ properties:
           noise_sd: {type: number, minimum: 0, description: "sd of the noise of each beta (beta units)"}
           rotation_effect: {type: number, description: "size of the extra response on rotation trials for a subject with the mean roll jump (beta units; with deviation_model: the subjects' mean size)"}
           deviation_model:
-            description: "null (default): each subject's rotation deviation is proportional to its roll jump (synth.subjects); set (profiles/p3_recovery.yaml): it is sized from the subject's TDM, CVaR and DTDM errors in the P3 errors artifact (results/p3_dtdm/behaviour/error_weibulls.nc, so the betas follow the lift data), so that the sizes have the given squared correlation with each error and mean / sd x sqrt(n_subjects) = |t| (motorloop.synth.betas.deviation_targets), a parameter-recovery design"
+            description: "null (default): each subject's rotation deviation is proportional to its roll jump (synth.subjects); set (profiles/p3_recovery.yaml): it is sized from the subject's TDM, CVaR and DTDM errors, fitted as the P3 stage fits them from its lift states (results/p3_dtdm/behaviour/lift_states.nc, so the betas follow the lift data), so that the sizes have the given squared correlation with each error and mean / sd x sqrt(n_subjects) = |t| (motorloop.synth.betas.deviation_targets), a parameter-recovery design"
             default: null
             oneOf:
               - type: "null"

@@ -10,6 +10,7 @@ default is the paper's value.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Sequence
 from typing import NamedTuple
 
@@ -98,7 +99,15 @@ def butter_lowpass_sos(fs: float = 150.0, cutoff_hz: float = 5.0, order: int = 4
         raise ValueError(f"cutoff_hz={cutoff_hz} must be below the Nyquist frequency {fs / 2}")
     if int(order) != order or order < 1:
         raise ValueError(f"order must be a positive integer, got {order}")
-    return signal.butter(int(order), cutoff_hz, btype="low", fs=fs, output="sos")
+    # a copy: callers get their own array of the cached design
+    return _butter_sos(int(order), float(cutoff_hz), float(fs)).copy()
+
+
+@functools.lru_cache(maxsize=16)
+def _butter_sos(order: int, cutoff_hz: float, fs: float) -> np.ndarray:
+    # designed once per setting: lowpass runs per trace, thousands of times per run, and the
+    # design cost more than the filtering (the same sections every time)
+    return signal.butter(order, cutoff_hz, btype="low", fs=fs, output="sos")
 
 
 def filter_padlen(sos: np.ndarray) -> int:

@@ -55,22 +55,43 @@ def _write_table(frame, path):
     tmp.replace(path)
 
 
-def _deviation_from_errors(path, n_subjects: int, model: dict, seed: int) -> np.ndarray:
-    """The recovery design's per-subject deviation sizes, from the P3 errors artifact.
+def _subject_errors(states_path, counts_path, cvar_alpha: float):
+    """Each included subject's TDM, CVaR and DTDM errors from the P3 lift states, as the rule
+    fit_error_distributions computes them (:func:`motorloop.dtdm.states.
+    subject_error_distributions`), without its tests and intervals."""
+    from motorloop.dtdm.states import subject_error_distributions
+    from motorloop.io.artifacts import read_artifact
 
-    Every built-in subject (``sub-01`` ...) must have its TDM, CVaR and DTDM errors there; the
-    sizes relate to them with the model's R² and t (:func:`motorloop.synth.betas.
-    deviation_targets`).
+    states = read_artifact(states_path, dims={"state_deg": ("trial",)})
+    counts = read_artifact(counts_path, dims={"included": ("subject",)})
+    subjects = [str(s) for s in counts["subject"].values[counts["included"].values]]
+    return subject_error_distributions(states, subjects, cvar_alpha)[0]
+
+
+def _deviation_from_errors(errors, source, n_subjects: int, model: dict,
+                           seed: int) -> np.ndarray:
+    """The recovery design's per-subject deviation sizes from the subjects' errors.
+
+    Parameters
+    ----------
+    errors : xarray.Dataset
+        ``tdm_error``, ``cvar_error``, ``dtdm_error`` over ``subject``; every built-in subject
+        (``sub-01`` ...) must be there.
+    source : str
+        Named in the error message (the lift states).
+    n_subjects : int
+    model : dict
+        ``synth.betas.deviation_model``: the sizes relate to the errors with its R² and t
+        (:func:`motorloop.synth.betas.deviation_targets`).
+    seed : int
     """
     from motorloop.errors import InputError
-    from motorloop.io.artifacts import read_artifact
     from motorloop.synth.betas import deviation_targets
 
-    errors = read_artifact(path, dims={"dtdm_error": ("subject",)})
     names = [f"sub-{s + 1:02d}" for s in range(n_subjects)]
     missing = sorted(set(names) - set(errors["subject"].values))
     if missing:
-        raise InputError(path, "subject", f"{', '.join(missing)} have no behavioural errors; "
+        raise InputError(source, "subject", f"{', '.join(missing)} have no behavioural errors; "
                          "synth.betas.deviation_model sizes every subject's deviation from them")
     kinds = list(model["r2"])
     e = np.column_stack([errors[f"{k}_error"].sel(subject=names).values for k in kinds])
@@ -87,13 +108,17 @@ def _deviation_from_errors(path, n_subjects: int, model: dict, seed: int) -> np.
 
 def synthesize_betas(inputs, outputs, params):
     """Write the built-in tidy beta table (with ``synth.betas.deviation_model``: each
-    subject's rotation deviation sized from its errors in ``inputs.errors``)."""
+    subject's rotation deviation sized from its errors, computed from ``inputs.states`` and
+    ``inputs.counts``, the P3 lift states and exclusions)."""
     from motorloop.synth.betas import simulate_beta_table
 
     subjects = _subjects(params)
     model = params["betas"].get("deviation_model")
-    deviation = None if model is None else _deviation_from_errors(
-        inputs.errors, len(subjects), model, seed_for(params["seed"], "beta_deviation"))
+    deviation = None
+    if model is not None:
+        errors = _subject_errors(inputs.states, inputs.counts, params["cvar_alpha"])
+        deviation = _deviation_from_errors(errors, inputs.states, len(subjects), model,
+                                           seed_for(params["seed"], "beta_deviation"))
     frame = simulate_beta_table(subjects, params["subjects"]["n_runs"], params["betas"],
                                 seed_for(params["seed"], "betas"), deviation=deviation)
     _write_table(frame, outputs[0])
