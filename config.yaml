@@ -432,17 +432,12 @@ musim:
   # observation); a curriculum, µSim's training without delay for 150 rounds, then 10 ms more
   # every 100 rounds up to 60 ms at round 650; episodes end at 25 cm from the target, not 8;
   # 2000 rounds.
-  # keep: best on a controller: the committed file (musim.pretrained) was kept at its best
-  # evaluation on the training speeds, and retraining it with keep: last has not been done yet
-  # (workflow/checkpoints/musim/README.md); its tables say so beside the median and the last
-  # evaluations.
   controllers:
-    musim: {sac: {keep: best}}
-    nusim: {nusim: true, sac: {keep: best}}
+    musim: {}
+    nusim: {nusim: true}
     musim_delay:
       env: {delay_ms: 60.0, terminate_distance: 0.25}
-      sac: {critic_input: state, delay_ramp_start: 150, delay_ramp_rounds: 100, n_rounds: 2000,
-            keep: best}
+      sac: {critic_input: state, delay_ramp_start: 150, delay_ramp_rounds: 100, n_rounds: 2000}
   evaluations:
     # Beside each kept controller, kinematics.csv and delay.csv give the median of its training
     # evaluations and the mean of the last last_k; it solved the task when more than half of
@@ -461,6 +456,11 @@ musim:
     musim: workflow/checkpoints/musim/musim.pt
     nusim: workflow/checkpoints/musim/nusim.pt
     musim_delay: workflow/checkpoints/musim/musim_delay.pt
+  # The policy each committed file holds: these were kept at their best evaluation on the
+  # training speeds (keep: best), and are not retrained with keep: last yet; a run that loads
+  # one reports it with this keep, whatever musim.sac.keep says (README there). Its tables give
+  # the median and the last evaluations beside the kept one.
+  pretrained_keep: {musim: best, nusim: best, musim_delay: best}
   openloop:
     # P2 §2.2 baseline 1: the goal-driven open-loop RNN (refs. [20, 21]) trained to turn the speed
     # scalar (the task input µSim sees, Hz) into the recorded EMG of the training speeds

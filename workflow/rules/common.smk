@@ -210,52 +210,6 @@ MUSIM_TASK = {**MUSIM["task"], "speeds_hz": MUSIM["task"]["speeds_hz"]
 
 MUSIM_CONTROLLERS = list(MUSIM["controllers"])
 
-
-def _changed(block, changes):
-    """``block`` with a controller's ``changes`` (one level down too: env.channels)."""
-    return {**block, **{k: ({**block[k], **v} if isinstance(v, dict) else v)
-                        for k, v in changes.items()}}
-
-
-def musim_controller(name):
-    """One controller's settings (musim.controllers): env, sac and the ηµSim block or None."""
-    spec = MUSIM["controllers"][name]
-    return {"env": _changed(MUSIM["env"], spec.get("env", {})),
-            "sac": _changed(MUSIM["sac"], spec.get("sac", {})),
-            "nusim": MUSIM["nusim"] if spec.get("nusim") else None}
-
-
-def _check_musim_controllers():
-    """Each controller's env and sac blocks must pass the schema that musim.env/sac pass."""
-    blocks = SCHEMA["properties"]["musim"]["properties"]
-    for block in ("env", "sac"):
-        schema = {"$defs": SCHEMA["$defs"], **blocks[block]}
-        for name in MUSIM_CONTROLLERS:
-            check_config(musim_controller(name)[block], schema,
-                         f"musim.controllers.{name}.{block}")
-
-
-_check_musim_controllers()
-
-
-def musim_train_inputs(wildcards):
-    """The recordings, and the committed controller when the run loads one (use_pretrained;
-    never on µSim's own data: the committed ones tracked the built-in cycling session)."""
-    inputs = {"recordings": musim_recordings()}
-    loads = MUSIM["use_pretrained"] and not MUSIM_DATA
-    path = MUSIM["pretrained"].get(wildcards.controller) if loads else None
-    if path:
-        inputs["pretrained"] = path
-    return inputs
-
-
-def musim_first(wildcards):
-    """Priority of a session's synthesis and preprocessing: the µSim session's run first, so
-    that the default run's longest job (train_musim, which needs only that session) starts
-    early and runs beside the other stages."""
-    return 50 if wildcards.session == MUSIM["session"] else 0
-
-
 # µSim's own data format (data.musim: kinematics and neural pickles), read by ingest_musim_data
 # into the P2 stage's recordings instead of the built-in cycling session; None: that session
 def _musim_data():
@@ -272,6 +226,63 @@ MUSIM_DATA = _musim_data()
 MUSIM_DATA_RECORDINGS = "results/p2_musim/data/recordings.nc"
 # the recordings' name in the P2 artifacts and checkpoints' metadata
 MUSIM_SESSION = "data.musim" if MUSIM_DATA else MUSIM["session"]
+
+
+def _changed(block, changes):
+    """``block`` with a controller's ``changes`` (one level down too: env.channels)."""
+    return {**block, **{k: ({**block[k], **v} if isinstance(v, dict) else v)
+                        for k, v in changes.items()}}
+
+
+def musim_controller(name):
+    """One controller's settings (musim.controllers): env, sac and the ηµSim block or None.
+
+    A controller the run loads from its committed file keeps the policy that file was kept
+    with (musim.pretrained_keep), whatever musim.sac.keep says: the file holds no other."""
+    spec = MUSIM["controllers"][name]
+    sac = _changed(MUSIM["sac"], spec.get("sac", {}))
+    if musim_loads_committed(name) and name in MUSIM["pretrained_keep"]:
+        sac = {**sac, "keep": MUSIM["pretrained_keep"][name]}
+    return {"env": _changed(MUSIM["env"], spec.get("env", {})), "sac": sac,
+            "nusim": MUSIM["nusim"] if spec.get("nusim") else None}
+
+
+def musim_loads_committed(name):
+    """Whether the run takes controller ``name`` from its committed file (use_pretrained;
+    never on µSim's own data: the committed ones tracked the built-in cycling session)."""
+    return bool(MUSIM["use_pretrained"] and not MUSIM_DATA and MUSIM["pretrained"].get(name))
+
+
+def _check_musim_controllers():
+    """Each controller's env and sac blocks must pass the schema that musim.env/sac pass."""
+    blocks = SCHEMA["properties"]["musim"]["properties"]
+    for block in ("env", "sac"):
+        schema = {"$defs": SCHEMA["$defs"], **blocks[block]}
+        for name in MUSIM_CONTROLLERS:
+            check_config(musim_controller(name)[block], schema,
+                         f"musim.controllers.{name}.{block}")
+
+
+_check_musim_controllers()
+
+
+def musim_train_inputs(wildcards):
+    """The recordings, and the committed controller when the run loads one
+    (:func:`musim_loads_committed`)."""
+    inputs = {"recordings": musim_recordings()}
+    loads = musim_loads_committed(wildcards.controller)
+    path = MUSIM["pretrained"][wildcards.controller] if loads else None
+    if path:
+        inputs["pretrained"] = path
+    return inputs
+
+
+def musim_first(wildcards):
+    """Priority of a session's synthesis and preprocessing: the µSim session's run first, so
+    that the default run's longest job (train_musim, which needs only that session) starts
+    early and runs beside the other stages."""
+    return 50 if wildcards.session == MUSIM["session"] else 0
+
 
 
 def musim_recordings():
