@@ -456,11 +456,11 @@ musim:
     musim: workflow/checkpoints/musim/musim.pt
     nusim: workflow/checkpoints/musim/nusim.pt
     musim_delay: workflow/checkpoints/musim/musim_delay.pt
-  # The policy each committed file holds: these were kept at their best evaluation on the
-  # training speeds (keep: best), and are not retrained with keep: last yet; a run that loads
-  # one reports it with this keep, whatever musim.sac.keep says (README there). Its tables give
-  # the median and the last evaluations beside the kept one.
-  pretrained_keep: {musim: best, nusim: best, musim_delay: best}
+  # The policy each committed file holds: µSim's and the delayed controller's were kept at their
+  # best evaluation on the training speeds (keep: best) and are not retrained with keep: last
+  # yet (ηµSim's is); a run that loads one reports it with this keep, whatever musim.sac.keep
+  # says (README there). Its tables give the median and the last evaluations beside the kept one.
+  pretrained_keep: {musim: best, nusim: last, musim_delay: best}
   openloop:
     # P2 §2.2 baseline 1: the goal-driven open-loop RNN (refs. [20, 21]) trained to turn the speed
     # scalar (the task input µSim sees, Hz) into the recorded EMG of the training speeds
