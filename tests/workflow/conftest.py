@@ -1,5 +1,6 @@
 """Fixtures that run the real workflow on the tiny profile in a temporary copy of the repository."""
 
+import os
 import shutil
 import subprocess
 import sys
@@ -8,6 +9,8 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import ROOT
+
+from motorloop.steps import TORCH_KERNELS
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 COPIED = ("Snakefile", "config.yaml", "profiles", "workflow", "src")
@@ -18,11 +21,14 @@ def pytest_addoption(parser):
                      help="rewrite tests/baselines from the tiny run instead of comparing")
 
 
-def snakemake(repo: Path, workdir: Path, *args: str, check: bool = True):
-    """Run Snakemake on ``repo``'s Snakefile in ``workdir`` with the tiny profile."""
+def snakemake(repo: Path, workdir: Path, *args: str, check: bool = True,
+              env: dict | None = None):
+    """Run Snakemake on ``repo``'s Snakefile in ``workdir`` with the tiny profile; ``env``
+    adds environment variables to the jobs'."""
     cmd = [*SNAKEMAKE, "--snakefile", str(repo / "Snakefile"), "--directory", str(workdir),
            "--configfile", str(repo / "profiles" / "tiny.yaml"), "--cores", "2", *args]
-    result = subprocess.run(cmd, capture_output=True, text=True)
+    result = subprocess.run(cmd, capture_output=True, text=True,
+                            env=None if env is None else {**os.environ, **env})
     if check and result.returncode != 0:
         raise AssertionError(f"snakemake failed:\n{result.stdout}\n{result.stderr}")
     return result
@@ -46,6 +52,43 @@ def tiny_run(repo_copy, tmp_path_factory) -> Path:
     """Working directory of a finished tiny run."""
     workdir = tmp_path_factory.mktemp("tiny")
     snakemake(repo_copy, workdir)
+    return workdir
+
+
+def copy_run(run: Path, to: Path) -> Path:
+    """A copy of a finished run's working directory, Snakemake's records and file times kept,
+    so that Snakemake finds it as complete as the original."""
+    shutil.copytree(run, to, symlinks=True)
+    return to
+
+
+def torch_kernels(workdir: Path) -> dict[str, str]:
+    """The torch CPU kernels each job that ran torch used (``rule/job`` -> name), from the
+    line that ``motorloop.steps.run_step`` logs."""
+    kernels = {}
+    for log in (workdir / "results" / "logs").glob("*/*.log"):
+        for line in log.read_text(errors="replace").splitlines():
+            if TORCH_KERNELS in line:
+                kernels[f"{log.parent.name}/{log.stem}"] = line.split(TORCH_KERNELS)[1].strip()
+    return kernels
+
+
+@pytest.fixture(scope="session")
+def tiny_run_portable(repo_copy, tiny_run, tmp_path_factory) -> Path:
+    """The tiny run with torch's portable CPU kernels (``ATEN_CPU_CAPABILITY=default``) in
+    place of the AVX-512/AVX2 ones that this CPU picks, so that a figure baseline that holds
+    only on the machine that made it fails.
+
+    Only torch's results can depend on that variable, so a copy of ``tiny_run`` reruns every
+    rule that imported torch and, through Snakemake, every job downstream of one; the jobs that
+    never imported torch (data synthesis, preprocessing, P3's statistics) are kept.
+    """
+    workdir = copy_run(tiny_run, tmp_path_factory.mktemp("tiny_portable") / "run")
+    rules = sorted({job.split("/")[0] for job in torch_kernels(workdir)})
+    assert rules, "no rule of the tiny run logged its torch kernels"
+    snakemake(repo_copy, workdir, "--forcerun", *rules, env={"ATEN_CPU_CAPABILITY": "default"})
+    kernels = torch_kernels(workdir)
+    assert set(kernels.values()) == {"DEFAULT"}, kernels
     return workdir
 
 

@@ -1,5 +1,14 @@
-"""The same config gives the same artifacts: a second tiny run from scratch, file by file
-against the first (the `tiny_run` fixture).
+"""The same config gives the same artifacts.
+
+A run is deterministic when each of its jobs is: given the same inputs, params and code, a job
+writes the same outputs, and the first jobs (data synthesis) take only the config. So the CI
+test reruns one job of every rule in a copy of the tiny run (the ``tiny_run`` fixture) on that
+run's own inputs and compares every result file with the original. A rule's jobs run one code
+path and differ only in their wildcards, so what makes a rule irreproducible (a seed taken from
+the clock or from Python's per-process string hashing, an unordered reduction over threads, a
+set iterated in hash order) shows in any of its jobs. The whole second run from scratch is kept
+as the slow test below (``pytest -m slow``), which also covers what is particular to one
+wildcard value.
 
 Measured on the tiny profile (two runs of the same code): every CSV, TSV, NWB and PNG is
 byte-identical, every NetCDF variable and every tensor of the models (weights and optimiser
@@ -9,12 +18,14 @@ not their creation times or timings.
 """
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import torch
 import xarray as xr
-from tests.workflow.conftest import snakemake
+from tests.workflow.conftest import copy_run, snakemake
+from tests.workflow.test_tiny_workflow import _planned_jobs
 
 from motorloop.io.artifacts import TIMINGS, content_equal
 
@@ -76,6 +87,33 @@ def _differing(first: Path, second: Path, paths) -> list[str]:
     return different
 
 
+def _one_output_per_rule(repo: Path, workdir: Path) -> dict[str, str]:
+    """An output file of one job of each rule that wrote results (rule -> path): the first
+    in path order, from ``snakemake --summary``."""
+    summary = snakemake(repo, workdir, "--summary").stdout.splitlines()
+    header = summary.index(next(line for line in summary if line.startswith("output_file\t")))
+    outputs = {}
+    for line in sorted(summary[header + 1:]):
+        path, _, rule, *_ = line.split("\t")
+        if path in _results(workdir):
+            outputs.setdefault(rule, path)
+    return outputs
+
+
+def test_one_job_of_every_rule_rerun_on_the_same_inputs_writes_the_same_results(
+        repo_copy, tiny_run, tmp_path_factory):
+    rerun = copy_run(tiny_run, tmp_path_factory.mktemp("tiny_rerun") / "run")
+    targets = _one_output_per_rule(repo_copy, rerun)
+    assert len(targets) > 50  # every stage's rules: data, P1, P2, P3, cross-paradigm
+    result = snakemake(repo_copy, rerun, "--force", *targets.values())
+    log = SimpleNamespace(stdout=result.stdout + result.stderr)
+    assert _planned_jobs(log) == dict.fromkeys(targets, 1)  # one job of each rule, no more
+    paths = _results(tiny_run)
+    assert paths == _results(rerun)
+    assert _differing(tiny_run, rerun, paths) == []
+
+
+@pytest.mark.slow
 def test_a_second_run_from_scratch_writes_the_same_results(repo_copy, tiny_run, tmp_path_factory):
     second = tmp_path_factory.mktemp("tiny_again")
     snakemake(repo_copy, second)

@@ -12,8 +12,10 @@ action sequences through a learned model, so a rounding-level change flips near-
 candidates and the trajectories part from trial 0 on. Its baseline checks what is stable across
 CPUs: the layout of trials, phases and controllers exactly, and bounds on the values.
 
-CI runs this file a second time under another CPU code path (``.ci/run``). After an intended
-change, refresh with ``pytest tests/workflow/test_figures.py --update-baselines`` and commit
+Every figure is checked twice: in the tiny run on this CPU's own kernels, and in the same run
+with torch's portable kernels (fixture ``tiny_run_portable``: ``ATEN_CPU_CAPABILITY=default``),
+so that a baseline that holds only on the CPU that made it fails. After an intended change,
+refresh with ``pytest tests/workflow/test_figures.py --update-baselines`` and commit
 tests/baselines/.
 """
 
@@ -150,9 +152,13 @@ def test_plot_data_within_tolerance_pass_and_beyond_it_fail():
 
 
 @pytest.mark.workflow
+@pytest.mark.parametrize("run", ["tiny_run", "tiny_run_portable"])
 @pytest.mark.parametrize("figure", FIGURES)
-def test_figure_matches_its_baseline(figure, tiny_run, update_baselines):
-    png, data = (tiny_run / "results" / f"{figure}{ext}" for ext in (".png", ".nc"))
+def test_figure_matches_its_baseline(figure, run, request, update_baselines):
+    if update_baselines and run != "tiny_run":
+        pytest.skip("baselines come from the run on this CPU's own kernels")
+    workdir = request.getfixturevalue(run)
+    png, data = (workdir / "results" / f"{figure}{ext}" for ext in (".png", ".nc"))
     base_png, base_data = (BASELINES / f"{figure}{ext}" for ext in (".png", ".nc"))
     if update_baselines:
         base_png.parent.mkdir(parents=True, exist_ok=True)

@@ -41,6 +41,8 @@ def _steps() -> dict:
 
 
 STEPS = _steps()
+# the log line of a step that ran torch, before the kernels' name (see run_step)
+TORCH_KERNELS = "torch CPU kernels: "
 
 
 def _cpu_seconds() -> float:
@@ -84,6 +86,10 @@ def run_step(smk) -> None:
         # a bug, not bad input: the traceback goes to the rule's log, where users look first
         log.exception("%s failed", smk.rule)
         raise
+    if "torch" in sys.modules:
+        # torch picks its CPU kernels by machine (AVX-512, AVX2 or portable), and they round
+        # differently: the line says which code path a result came from
+        log.info("%s%s", TORCH_KERNELS, sys.modules["torch"].backends.cpu.get_cpu_capability())
     # the run summary (steps.report) times the rules cached between runs from this line:
     # Snakemake does not let a cached rule have a benchmark. CPU time covers the same span as
     # the wall time; the peak memory is the process's whole life (getrusage cannot reset it)
