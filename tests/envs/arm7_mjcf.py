@@ -1,10 +1,11 @@
 """A 7-hinge arm MJCF written as text, for the µSim body tests (a body named hand, no hand site)."""
 
 
-def arm7_xml(heads: int = 2) -> str:
+def arm7_xml(heads: int = 2, extra_heads: int = 0) -> str:
     """A 7-hinge arm hanging along -z: 3 shoulder hinges, elbow, forearm rotation, 2 wrist hinges;
-    every joint crossed by muscle pairs (``heads`` muscles each) on spatial tendons with a via
-    site; the end body is named ``hand`` and no site is."""
+    every joint crossed by muscle pairs (``heads`` muscles each, one more for the first
+    ``extra_heads`` of its 16 muscles: 2 and 7 give the 39 of P2's macaque arm) on spatial
+    tendons with a via site; the end body is named ``hand`` and no site is."""
     r = 0.03
     chain = """
     <body name="humerus" pos="0 0 0">
@@ -35,10 +36,11 @@ def arm7_xml(heads: int = 2) -> str:
       </body>
     </body>"""
     sites = {b: [] for b in ("thorax", "humerus", "ulna", "radius", "carpus", "hand")}
-    tendons, muscles = [], []
+    tendons, muscles, groups = [], [], []
 
     def muscle(name, path):
-        for h in range(heads):
+        groups.append(name)
+        for h in range(heads + (len(groups) <= extra_heads)):
             names = []
             for k, (body, (x, y, z)) in enumerate(path):
                 site = f"{name}{h}_{k}"

@@ -1,11 +1,14 @@
 """The P2 stage on µSim's own data format (data.musim) on the tiny profile: the workflow writes
-the built-in cycling session as µSim's two pickles, and a run given only their paths trains and
-simulates on them; a bad file stops the run with one line naming it, and leaves nothing."""
+the built-in cycling session as µSim's two pickles, and a run given only their paths and a body
+(a 39-muscle, 7-hinge arm MJCF with a body named hand, unedited: ``musim.env: {model, hand}``)
+trains and simulates on them; a bad file stops the run with one line naming it, and leaves
+nothing."""
 
 import pickle
 
 import numpy as np
 import pytest
+from tests.envs.arm7_mjcf import arm7_xml
 from tests.workflow.conftest import snakemake
 
 from motorloop.io.artifacts import read_artifact
@@ -25,9 +28,12 @@ def musim_data_run(repo_copy, tmp_path_factory):
     """A run of the µSim controller on the cycling session written in µSim's format."""
     workdir = tmp_path_factory.mktemp("musim_data")
     snakemake(repo_copy, workdir, f"{FILES}/kinematics.pkl", f"{FILES}/neural.pkl")
+    arm = workdir / "arm39.xml"
+    arm.write_text(arm7_xml(heads=2, extra_heads=7))
     # the targets before --config, which takes every value after it
     result = snakemake(repo_copy, workdir, ACTIVITY, "results/p2_musim/tables/kinematics.csv",
-                       "--config", _data(f"{FILES}/kinematics.pkl", f"{FILES}/neural.pkl"))
+                       "--config", _data(f"{FILES}/kinematics.pkl", f"{FILES}/neural.pkl"),
+                       f"musim={{env: {{model: {arm}, hand: hand}}}}")
     return workdir, result
 
 
@@ -56,7 +62,7 @@ def test_a_run_given_musim_files_trains_and_simulates_on_them(musim_data_run, co
     assert activity.split.values.tolist() == (["train"] * n_train
                                               + ["test"] * (activity.sizes["condition"] - n_train))
     assert activity.sizes["time"] == recordings.sizes["time"]
-    assert activity.sizes["muscle"] == 6                                 # arm26
+    assert activity.sizes["muscle"] == 39                                # the MJCF's
     # the task scalar is the condition's name: the cycling speed
     np.testing.assert_allclose(activity.speed_hz, recordings.task_value)
     # the files were the built-in session's, centred and normalised: read back at the default
