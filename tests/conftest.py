@@ -34,24 +34,6 @@ def co_nwb(co_session, tmp_path_factory):
     return write_session_nwb(co_session, tmp_path_factory.mktemp("nwb") / "C_co_1.nwb", seed=7)
 
 
-def pytest_collection_modifyitems(items):
-    """Under pytest-xdist (``-n``), every Snakemake test runs on one worker, so that the tiny
-    run they share (``tiny_run``) is made once; the unit tests spread over the others."""
-    for item in items:
-        if item.get_closest_marker("workflow"):
-            item.add_marker(pytest.mark.xdist_group("workflow"))
-
-
-@pytest.fixture(scope="session", autouse=True)
-def one_blas_thread():
-    """BLAS on one thread, as every rule runs it (``run_step``): with workers beside each other
-    (pytest-xdist), more BLAS threads than cores spin against each other."""
-    from threadpoolctl import threadpool_limits
-
-    with threadpool_limits(limits=1, user_api="blas"):
-        yield
-
-
 @pytest.fixture(scope="session", autouse=True)
 def one_torch_thread():
     """Torch on one thread, as every rule runs it (``run_step`` gives it the rule's threads, 1):

@@ -59,7 +59,7 @@ rule ingest_musim_data:
 
 
 # The cycling session in µSim's format: the files the workflow tests read through data.musim
-# (tests/workflow/test_musim_data_workflow.py); no target of the run.
+# (the data.musim workflow test); no target of the run.
 rule export_musim_data:
     input:
         recordings=musim_session_recordings(),
