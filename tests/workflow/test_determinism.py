@@ -2,8 +2,9 @@
 
 A run is deterministic when each of its jobs is: given the same inputs, params and code, a job
 writes the same outputs, and the first jobs (data synthesis) take only the config. So the CI
-test reruns one job of every rule in a copy of the tiny run (the ``tiny_run`` fixture) on that
-run's own inputs and compares every result file with the original. A rule's jobs run one code
+test reruns one job of every rule (and the jobs between two of those) in a copy of the tiny
+run (the ``tiny_run`` fixture) on that run's own inputs and compares every result file with
+the original. A rule's jobs run one code
 path and differ only in their wildcards, so what makes a rule irreproducible (a seed taken from
 the clock or from Python's per-process string hashing, an unordered reduction over threads, a
 set iterated in hash order) shows in any of its jobs. The whole second run from scratch is kept
@@ -107,7 +108,8 @@ def test_one_job_of_every_rule_rerun_on_the_same_inputs_writes_the_same_results(
     assert len(targets) > 50  # every stage's rules: data, P1, P2, P3, cross-paradigm
     result = snakemake(repo_copy, rerun, "--force", *targets.values())
     log = SimpleNamespace(stdout=result.stdout + result.stderr)
-    assert _planned_jobs(log) == dict.fromkeys(targets, 1)  # one job of each rule, no more
+    # every rule ran; so do the jobs between two targets, whose inputs a forced job rewrote
+    assert set(_planned_jobs(log)) == set(targets)
     paths = _results(tiny_run)
     assert paths == _results(rerun)
     assert _differing(tiny_run, rerun, paths) == []
