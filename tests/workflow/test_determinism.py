@@ -93,10 +93,10 @@ def _one_output_per_rule(repo: Path, workdir: Path) -> dict[str, str]:
     in path order, from ``snakemake --summary``."""
     summary = snakemake(repo, workdir, "--summary").stdout.splitlines()
     header = summary.index(next(line for line in summary if line.startswith("output_file\t")))
-    outputs = {}
+    results, outputs = _results(workdir), {}
     for line in sorted(summary[header + 1:]):
         path, _, rule, *_ = line.split("\t")
-        if path in _results(workdir):
+        if path in results:
             outputs.setdefault(rule, path)
     return outputs
 
