@@ -6,11 +6,11 @@ import xarray as xr
 
 from motorloop.analysis.cca import cca_alignment
 from motorloop.models.controller import build_controller
+from motorloop.pretrain.similarity import check_activity
 from motorloop.tasks.reaching import Timing, center_out_conditions
 from motorloop.train.evaluate import (
     activity,
     behaviour,
-    check_activity,
     movement_onset,
     path_correlation,
 )

@@ -21,14 +21,25 @@ def pytest_addoption(parser):
                      help="rewrite tests/baselines from the tiny run instead of comparing")
 
 
+# torch picks its CPU kernels by machine (AVX-512, AVX2 or portable) and they round differently.
+# The workflow tests run every job on the portable ones, while the figure baselines are made on
+# a CPU's own vectorised kernels (tiny_run_native), so every baseline comparison in CI is also a
+# comparison across CPU code paths: a baseline that holds only on the machine that made it fails.
+PORTABLE_KERNELS = {"ATEN_CPU_CAPABILITY": "default"}
+
+
 def snakemake(repo: Path, workdir: Path, *args: str, check: bool = True,
               env: dict | None = None):
-    """Run Snakemake on ``repo``'s Snakefile in ``workdir`` with the tiny profile; ``env``
-    adds environment variables to the jobs'."""
+    """Run Snakemake on ``repo``'s Snakefile in ``workdir`` with the tiny profile.
+
+    The jobs get this process's environment with :data:`PORTABLE_KERNELS`, then ``env``: a
+    value sets a variable, ``None`` removes it.
+    """
     cmd = [*SNAKEMAKE, "--snakefile", str(repo / "Snakefile"), "--directory", str(workdir),
            "--configfile", str(repo / "profiles" / "tiny.yaml"), "--cores", "2", *args]
+    merged = {**os.environ, **PORTABLE_KERNELS, **(env or {})}
     result = subprocess.run(cmd, capture_output=True, text=True,
-                            env=None if env is None else {**os.environ, **env})
+                            env={name: value for name, value in merged.items() if value is not None})
     if check and result.returncode != 0:
         raise AssertionError(f"snakemake failed:\n{result.stdout}\n{result.stderr}")
     return result
@@ -49,9 +60,11 @@ def repo_copy(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def tiny_run(repo_copy, tmp_path_factory) -> Path:
-    """Working directory of a finished tiny run."""
+    """Working directory of a finished tiny run, every job on torch's portable kernels."""
     workdir = tmp_path_factory.mktemp("tiny")
     snakemake(repo_copy, workdir)
+    kernels = torch_kernels(workdir)
+    assert set(kernels.values()) == {"DEFAULT"}, kernels
     return workdir
 
 
@@ -74,21 +87,21 @@ def torch_kernels(workdir: Path) -> dict[str, str]:
 
 
 @pytest.fixture(scope="session")
-def tiny_run_portable(repo_copy, tiny_run, tmp_path_factory) -> Path:
-    """The tiny run with torch's portable CPU kernels (``ATEN_CPU_CAPABILITY=default``) in
-    place of the AVX-512/AVX2 ones that this CPU picks, so that a figure baseline that holds
-    only on the machine that made it fails.
+def tiny_run_native(repo_copy, tiny_run, tmp_path_factory) -> Path:
+    """The tiny run with the CPU kernels that torch picks on this machine (AVX-512 or AVX2) in
+    place of the portable ones that ``tiny_run`` uses: the run that figure baselines are made
+    from (``--update-baselines``), and, compared with them, the slow check on this CPU's own
+    path.
 
-    Only torch's results can depend on that variable, so a copy of ``tiny_run`` reruns every
-    rule that imported torch and, through Snakemake, every job downstream of one; the jobs that
-    never imported torch (data synthesis, preprocessing, P3's statistics) are kept.
+    Only torch's results can depend on the kernels, so a copy of ``tiny_run`` reruns every rule
+    that imported torch and, through Snakemake, every job downstream of one; the jobs that never
+    imported torch (data synthesis, preprocessing, the numpy-only statistics) are kept.
     """
-    workdir = copy_run(tiny_run, tmp_path_factory.mktemp("tiny_portable") / "run")
+    workdir = copy_run(tiny_run, tmp_path_factory.mktemp("tiny_native") / "run")
     rules = sorted({job.split("/")[0] for job in torch_kernels(workdir)})
     assert rules, "no rule of the tiny run logged its torch kernels"
-    snakemake(repo_copy, workdir, "--forcerun", *rules, env={"ATEN_CPU_CAPABILITY": "default"})
-    kernels = torch_kernels(workdir)
-    assert set(kernels.values()) == {"DEFAULT"}, kernels
+    snakemake(repo_copy, workdir, "--forcerun", *rules,
+              env=dict.fromkeys(PORTABLE_KERNELS))
     return workdir
 
 

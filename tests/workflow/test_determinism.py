@@ -2,14 +2,18 @@
 
 A run is deterministic when each of its jobs is: given the same inputs, params and code, a job
 writes the same outputs, and the first jobs (data synthesis) take only the config. So the CI
-test reruns one job of every rule (and the jobs between two of those) in a copy of the tiny
-run (the ``tiny_run`` fixture) on that run's own inputs and compares every result file with
-the original. A rule's jobs run one code
-path and differ only in their wildcards, so what makes a rule irreproducible (a seed taken from
-the clock or from Python's per-process string hashing, an unordered reduction over threads, a
-set iterated in hash order) shows in any of its jobs. The whole second run from scratch is kept
-as the slow test below (``pytest -m slow``), which also covers what is particular to one
-wildcard value.
+test reruns one job of every rule (its quickest) in a copy of the tiny run (the ``tiny_run``
+fixture) on that run's own inputs and compares every result file with the original. A rule's
+jobs run one code path and differ only in their wildcards, so what makes a rule irreproducible
+(a seed taken from the clock or from Python's per-process string hashing, an unordered
+reduction over threads, a set iterated in hash order) shows in any of its jobs. The whole
+second run from scratch is kept as the slow test below (``pytest -m slow``), which also covers
+what is particular to one wildcard value.
+
+The forced jobs run in layers, one Snakemake call per depth of the rule graph, and after each
+layer the result files get back the first run's file times. A layer's rules never depend on
+each other, and Snakemake sees no updated input where a forced job rewrote one, so no job
+between two forced ones reruns: exactly the forced jobs run.
 
 Measured on the tiny profile (two runs of the same code): every CSV, TSV, NWB and PNG is
 byte-identical, every NetCDF variable and every tensor of the models (weights and optimiser
@@ -18,6 +22,8 @@ tolerance is needed. Provenance is equal too: ``inputs_sha256`` hashes its input
 not their creation times or timings.
 """
 
+import os
+import re
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -88,28 +94,80 @@ def _differing(first: Path, second: Path, paths) -> list[str]:
     return different
 
 
-def _one_output_per_rule(repo: Path, workdir: Path) -> dict[str, str]:
-    """An output file of one job of each rule that wrote results (rule -> path): the first
-    in path order, from ``snakemake --summary``."""
+def _restore_file_times(first: Path, rerun: Path) -> None:
+    """Give each result file of ``rerun`` its file time in ``first``: a file that a forced job
+    rewrote (torch archives and NetCDF timestamps differ in bytes, not in content) would
+    otherwise make Snakemake rerun the jobs that read it, whatever ``--rerun-triggers`` says."""
+    for path in _results(first):
+        times = (first / path).stat()
+        os.utime(rerun / path, ns=(times.st_atime_ns, times.st_mtime_ns))
+
+
+def _finished_seconds(log: Path) -> float:
+    """A job's own time, from the line ``run_step`` ends its log with (inf when absent)."""
+    match = re.search(r" finished in ([\d.]+) s", log.read_text(errors="replace")) \
+        if log.is_file() else None
+    return float(match[1]) if match else float("inf")
+
+
+def _quickest_output_per_rule(repo: Path, workdir: Path) -> dict[str, str]:
+    """An output file of the quickest job of each rule that wrote results (rule -> path), from
+    ``snakemake --summary`` and the jobs' logs."""
     summary = snakemake(repo, workdir, "--summary").stdout.splitlines()
     header = summary.index(next(line for line in summary if line.startswith("output_file\t")))
-    results, outputs = _results(workdir), {}
+    results, quickest = _results(workdir), {}
     for line in sorted(summary[header + 1:]):
-        path, _, rule, *_ = line.split("\t")
+        path, _, rule, logs, *_ = line.split("\t")
         if path in results:
-            outputs.setdefault(rule, path)
-    return outputs
+            seconds = _finished_seconds(workdir / logs.split(",")[0]) if logs != "-" else np.inf
+            if rule not in quickest or seconds < quickest[rule][0]:
+                quickest[rule] = (seconds, path)
+    return {rule: path for rule, (_, path) in quickest.items()}
+
+
+def _rule_depths(repo: Path, workdir: Path) -> dict[str, int]:
+    """Each rule's depth in ``snakemake --rulegraph``: the longest path from a rule without
+    inputs, so that no rule depends on another rule of its depth.
+
+    Rules can depend on each other in a cycle whose jobs do not (train_model and train_group
+    fine-tune each other's models); the edge that closes the cycle is left out, which gives the
+    rules of a cycle different depths. The test's job count catches a layering that lets a job
+    between two forced ones rerun.
+    """
+    dot = snakemake(repo, workdir, "--rulegraph").stdout
+    names = dict(re.findall(r"^\s*(\d+)\[label = \"(\w+)\"", dot, re.M))
+    parents: dict[str, set[str]] = {name: set() for name in names.values()}
+    for upstream, downstream in re.findall(r"^\s*(\d+) -> (\d+)", dot, re.M):
+        parents[names[downstream]].add(names[upstream])
+    depths: dict[str, int] = {}
+    on_path: set[str] = set()
+
+    def depth(rule: str) -> int:
+        if rule not in depths:
+            on_path.add(rule)
+            depths[rule] = 1 + max((depth(parent) for parent in parents[rule]
+                                    if parent not in on_path), default=-1)
+            on_path.discard(rule)
+        return depths[rule]
+
+    return {rule: depth(rule) for rule in parents}
 
 
 def test_one_job_of_every_rule_rerun_on_the_same_inputs_writes_the_same_results(
         repo_copy, tiny_run, tmp_path_factory):
     rerun = copy_run(tiny_run, tmp_path_factory.mktemp("tiny_rerun") / "run")
-    targets = _one_output_per_rule(repo_copy, rerun)
+    targets = _quickest_output_per_rule(repo_copy, rerun)
     assert len(targets) > 50  # every stage's rules: data, P1, P2, P3, cross-paradigm
-    result = snakemake(repo_copy, rerun, "--force", *targets.values())
-    log = SimpleNamespace(stdout=result.stdout + result.stderr)
-    # every rule ran; so do the jobs between two targets, whose inputs a forced job rewrote
-    assert set(_planned_jobs(log)) == set(targets)
+    depths = _rule_depths(repo_copy, rerun)
+    ran: dict[str, int] = {}
+    for layer in sorted({depths[rule] for rule in targets}):
+        paths = [path for rule, path in targets.items() if depths[rule] == layer]
+        result = snakemake(repo_copy, rerun, "--force", *paths)
+        _restore_file_times(tiny_run, rerun)
+        log = SimpleNamespace(stdout=result.stdout + result.stderr)
+        for rule, count in _planned_jobs(log).items():
+            ran[rule] = ran.get(rule, 0) + count
+    assert ran == dict.fromkeys(targets, 1)
     paths = _results(tiny_run)
     assert paths == _results(rerun)
     assert _differing(tiny_run, rerun, paths) == []

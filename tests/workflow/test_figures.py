@@ -12,11 +12,13 @@ action sequences through a learned model, so a rounding-level change flips near-
 candidates and the trajectories part from trial 0 on. Its baseline checks what is stable across
 CPUs: the layout of trials, phases and controllers exactly, and bounds on the values.
 
-Every figure is checked twice: in the tiny run on this CPU's own kernels, and in the same run
-with torch's portable kernels (fixture ``tiny_run_portable``: ``ATEN_CPU_CAPABILITY=default``),
-so that a baseline that holds only on the CPU that made it fails. After an intended change,
-refresh with ``pytest tests/workflow/test_figures.py --update-baselines`` and commit
-tests/baselines/.
+The baselines are made on a CPU's own vectorised kernels (fixture ``tiny_run_native``; each
+baseline records them in its ``torch_kernels`` attribute) and CI compares the tiny run made
+with torch's portable kernels (``tiny_run``, ``ATEN_CPU_CAPABILITY=default``), so every
+comparison in CI crosses CPU code paths and a baseline that holds only on the CPU that made it
+fails. The comparison on this CPU's own path is the slow test (``pytest -m slow``). After an
+intended change, refresh with ``pytest tests/workflow/test_figures.py --update-baselines -m
+slow`` (on a CPU with AVX2 or AVX-512) and commit tests/baselines/.
 """
 
 import shutil
@@ -27,6 +29,7 @@ import pytest
 import xarray as xr
 from matplotlib.testing.compare import compare_images
 from tests.conftest import ROOT
+from tests.workflow.conftest import torch_kernels
 
 BASELINES = ROOT / "tests" / "baselines"
 # figures by their path under results/; baselines mirror that path (papers reuse names like fig4)
@@ -78,6 +81,7 @@ TOLERANCES = {
     "cross_paradigm/figure": TRAINED,  # scores of trained models
 }
 ROBOT = "p3_dtdm/figures/fig8"
+PORTABLE = "DEFAULT"  # torch.backends.cpu.get_cpu_capability() on the portable kernels
 
 
 def _plot_data(path):
@@ -151,20 +155,34 @@ def test_plot_data_within_tolerance_pass_and_beyond_it_fail():
             assert_plot_data_close(wrong, expected, tolerance, "f")
 
 
+def _baseline_kernels(path) -> str:
+    with xr.open_dataset(path, engine="h5netcdf") as ds:
+        return ds.attrs.get("torch_kernels", "not recorded")
+
+
 @pytest.mark.workflow
-@pytest.mark.parametrize("run", ["tiny_run", "tiny_run_portable"])
+@pytest.mark.parametrize("run", ["tiny_run",
+                                 pytest.param("tiny_run_native", marks=pytest.mark.slow)])
 @pytest.mark.parametrize("figure", FIGURES)
 def test_figure_matches_its_baseline(figure, run, request, update_baselines):
-    if update_baselines and run != "tiny_run":
-        pytest.skip("baselines come from the run on this CPU's own kernels")
+    if update_baselines and run != "tiny_run_native":
+        pytest.skip("baselines come from the run on this CPU's own kernels (-m slow)")
     workdir = request.getfixturevalue(run)
     png, data = (workdir / "results" / f"{figure}{ext}" for ext in (".png", ".nc"))
     base_png, base_data = (BASELINES / f"{figure}{ext}" for ext in (".png", ".nc"))
     if update_baselines:
+        (made_with,) = set(torch_kernels(workdir).values())
+        if made_with == PORTABLE:
+            pytest.fail("torch runs its portable kernels on this CPU: baselines made here would "
+                        "not check another CPU path in CI")
         base_png.parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(png, base_png)
-        _plot_data(data).to_netcdf(base_data, engine="h5netcdf")
+        _plot_data(data).assign_attrs(torch_kernels=made_with).to_netcdf(base_data,
+                                                                         engine="h5netcdf")
         pytest.skip("baseline refreshed")
+    # CI's run uses the portable kernels: the comparison crosses CPU paths only if the
+    # baseline was made on vectorised ones
+    assert _baseline_kernels(base_data) not in (PORTABLE, "not recorded"), base_data
     if figure == ROBOT:
         assert_robot_data_stable(_plot_data(data), _plot_data(base_data))
         return  # its lines part between CPUs, so its pixels do too

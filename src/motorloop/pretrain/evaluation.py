@@ -11,7 +11,8 @@ import xarray as xr
 from motorloop.models.controller import Controller
 from motorloop.pretrain.conditions import evaluation_conditions
 from motorloop.pretrain.registry import ModelSpec, own_test_set
-from motorloop.train.evaluate import activity, behaviour, check_activity
+from motorloop.pretrain.similarity import check_activity
+from motorloop.train.evaluate import activity, behaviour
 
 log = logging.getLogger("motorloop")
 

@@ -11,9 +11,25 @@ import xarray as xr
 
 from motorloop.compare import compare
 from motorloop.errors import InputError
-from motorloop.train.evaluate import check_activity
 
 log = logging.getLogger("motorloop")
+MIN_UNITS = 10  # CCA of P1 keeps 10 PCs per dataset
+
+
+def check_activity(ds: xr.Dataset, min_units: int = MIN_UNITS, source: str = "activity") -> None:
+    """Raise ``ValueError`` unless ``ds['rates']`` is (condition, time, unit) with enough units.
+
+    The CCA of P1 keeps 10 PCs per dataset, so a dataset (model or recording, after unit
+    filtering) with fewer than ``min_units`` units cannot be compared.
+    """
+    if "rates" not in ds:
+        raise ValueError(f"{source}: no 'rates' variable")
+    dims = tuple(ds["rates"].dims)
+    if dims != ("condition", "time", "unit"):
+        raise ValueError(f"{source}: rates has dims {dims}, expected ('condition', 'time', 'unit')")
+    if ds.sizes["unit"] < min_units:
+        raise ValueError(f"{source}: {ds.sizes['unit']} units, at least {min_units} are needed "
+                         "(CCA keeps 10 PCs)")
 
 
 def _unlabelled(rates: xr.DataArray) -> xr.DataArray:
