@@ -91,11 +91,19 @@ def test_spike_times_are_sorted_across_trial_boundaries(config):
         assert np.all(np.diff(times) >= 0)
 
 
-def test_calibrated_states_have_distances_with_the_target_weibulls():
+@pytest.fixture(scope="module")
+def state_model():
+    """The state model calibrated to the paper's distance Weibulls (§3.1)."""
+    from motorloop.synth.lift import calibrate_state_model
+
+    return calibrate_state_model((1.062, 2.047), (1.504, 4.947), floor_deg=1.0, seed=0)
+
+
+def test_calibrated_states_have_distances_with_the_target_weibulls(state_model):
     from motorloop.analysis.weibull import fit_weibull
     from motorloop.synth.lift import calibrate_state_model
 
-    model = calibrate_state_model((1.062, 2.047), (1.504, 4.947), floor_deg=1.0, seed=0)
+    model = state_model
     rng = np.random.default_rng(1)  # fresh draws: independent pairs, as many as in a pipeline run
 
     def prepost(n):
@@ -106,7 +114,10 @@ def test_calibrated_states_have_distances_with_the_target_weibulls():
     error = fit_weibull(np.abs(prepost(50_000) - rot))
     np.testing.assert_allclose([ideal.shape, ideal.scale], [1.062, 2.047], rtol=0.03)
     np.testing.assert_allclose([error.shape, error.scale], [1.504, 4.947], rtol=0.03)
-    assert calibrate_state_model((1.062, 2.047), (1.504, 4.947), seed=0) == model  # seeded
+    # seeded: the same seed gives the same model (checked on fewer Monte Carlo pairs)
+    first, again = (calibrate_state_model((1.062, 2.047), (1.504, 4.947), n_samples=2000,
+                                          seed=0) for _ in range(2))
+    assert first == again
 
 
 def test_the_measured_gain_makes_the_measured_state_the_drawn_one():
@@ -129,10 +140,10 @@ def _pooled_a2(model, q, n_prepost, n_rot, rng):
     return _ad_tabulated(prepost.ravel(), rot.ravel())[0]
 
 
-def test_the_subject_offset_gives_the_target_state_a2_and_keeps_the_distances():
-    from motorloop.synth.lift import calibrate_state_model, calibrate_subject_offset
+def test_the_subject_offset_gives_the_target_state_a2_and_keeps_the_distances(state_model):
+    from motorloop.synth.lift import calibrate_subject_offset
 
-    model = calibrate_state_model((1.062, 2.047), (1.504, 4.947), floor_deg=1.0, seed=0)
+    model = state_model
     q = np.arange(16) / 16
     offset = calibrate_subject_offset(model, 89.2, q, 214, 12, seed=0)
     assert offset.subject_offset_deg > 0

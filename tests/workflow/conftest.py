@@ -28,18 +28,20 @@ def pytest_addoption(parser):
 PORTABLE_KERNELS = {"ATEN_CPU_CAPABILITY": "default"}
 
 
+def job_environment(env: dict | None = None) -> dict[str, str]:
+    """The environment of the workflow tests' Snakemake runs: this process's, with
+    :data:`PORTABLE_KERNELS`, then ``env`` (a value sets a variable, ``None`` removes it)."""
+    merged = {**os.environ, **PORTABLE_KERNELS, **(env or {})}
+    return {name: value for name, value in merged.items() if value is not None}
+
+
 def snakemake(repo: Path, workdir: Path, *args: str, check: bool = True,
               env: dict | None = None):
-    """Run Snakemake on ``repo``'s Snakefile in ``workdir`` with the tiny profile.
-
-    The jobs get this process's environment with :data:`PORTABLE_KERNELS`, then ``env``: a
-    value sets a variable, ``None`` removes it.
-    """
+    """Run Snakemake on ``repo``'s Snakefile in ``workdir`` with the tiny profile, in
+    :func:`job_environment` (``env``)."""
     cmd = [*SNAKEMAKE, "--snakefile", str(repo / "Snakefile"), "--directory", str(workdir),
            "--configfile", str(repo / "profiles" / "tiny.yaml"), "--cores", "2", *args]
-    merged = {**os.environ, **PORTABLE_KERNELS, **(env or {})}
-    result = subprocess.run(cmd, capture_output=True, text=True,
-                            env={name: value for name, value in merged.items() if value is not None})
+    result = subprocess.run(cmd, capture_output=True, text=True, env=job_environment(env))
     if check and result.returncode != 0:
         raise AssertionError(f"snakemake failed:\n{result.stdout}\n{result.stderr}")
     return result

@@ -41,7 +41,8 @@ def test_activity_stats_has_every_model_and_every_recorded_session(tiny_run, tab
     assert table.loc[table.kind == "session", "saturated_fraction"].isna().all()
     assert table.loc[table.kind == "model", "saturated_fraction"].between(0, 1).all()
     spectrum = table[[c for c in table.columns if c.startswith("pc")]].fillna(0).sum(axis=1)
-    assert (spectrum <= 1 + 1e-9).all() and (table["top3_variance"] <= 1 + 1e-9).all()
+    # the CSV keeps 6 significant digits: 10 rounded fractions may sum to 1 + 5e-6
+    assert (spectrum <= 1 + 1e-5).all() and (table["top3_variance"] <= 1 + 1e-6).all()
 
 
 # Issue 22 is open: the fine-tuned SR Dense models of the tiny run fail the bound (measured on a

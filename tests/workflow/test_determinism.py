@@ -105,9 +105,9 @@ def _restore_file_times(first: Path, rerun: Path) -> None:
 
 def _finished_seconds(log: Path) -> float:
     """A job's own time, from the line ``run_step`` ends its log with (inf when absent)."""
-    match = re.search(r" finished in ([\d.]+) s", log.read_text(errors="replace")) \
-        if log.is_file() else None
-    return float(match[1]) if match else float("inf")
+    text = log.read_text(errors="replace") if log.is_file() else ""
+    match = re.search(r" finished in ([\d.]+) s", text)
+    return float(match[1]) if match else np.inf
 
 
 def _quickest_output_per_rule(repo: Path, workdir: Path) -> dict[str, str]:
@@ -119,7 +119,7 @@ def _quickest_output_per_rule(repo: Path, workdir: Path) -> dict[str, str]:
     for line in sorted(summary[header + 1:]):
         path, _, rule, logs, *_ = line.split("\t")
         if path in results:
-            seconds = _finished_seconds(workdir / logs.split(",")[0]) if logs != "-" else np.inf
+            seconds = _finished_seconds(workdir / logs.split(",")[0])  # "-": no log, inf
             if rule not in quickest or seconds < quickest[rule][0]:
                 quickest[rule] = (seconds, path)
     return {rule: path for rule, (_, path) in quickest.items()}

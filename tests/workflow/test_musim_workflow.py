@@ -68,14 +68,14 @@ def test_the_default_run_takes_the_committed_controllers_that_match_its_config(r
 
     import yaml
 
-    from tests.workflow.conftest import SNAKEMAKE
+    from tests.workflow.conftest import SNAKEMAKE, job_environment
 
     for name in ("Snakefile", "config.yaml", "profiles", "workflow", "src"):
         (tmp_path / name).symlink_to(repo_copy / name)  # committed paths are relative to here
     pretrained = yaml.safe_load((repo_copy / "config.yaml").read_text())["musim"]["pretrained"]
     targets = [f"{P2}/models/{controller}.pt" for controller in pretrained]
     result = subprocess.run([*SNAKEMAKE, "--cores", "2", *targets], cwd=tmp_path,
-                            capture_output=True, text=True)
+                            capture_output=True, text=True, env=job_environment())
     assert result.returncode == 0, result.stdout + result.stderr
     for controller, path in pretrained.items():
         assert filecmp.cmp(tmp_path / P2 / "models" / f"{controller}.pt", repo_copy / path,

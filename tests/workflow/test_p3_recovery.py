@@ -14,7 +14,7 @@ import pandas as pd
 import pytest
 import xarray as xr
 import yaml
-from tests.workflow.conftest import SNAKEMAKE
+from tests.workflow.conftest import SNAKEMAKE, job_environment
 
 from motorloop.dtdm.summary import read_paper_values
 from motorloop.synth.betas import deviation_targets
@@ -31,7 +31,7 @@ def recovery_run(repo_copy, tmp_path_factory):
     cmd = [*SNAKEMAKE, "--snakefile", str(repo_copy / "Snakefile"), "--directory", str(workdir),
            "--configfile", str(repo_copy / "profiles" / "p3_recovery.yaml"), "--cores", "2",
            STATS]
-    result = subprocess.run(cmd, capture_output=True, text=True)
+    result = subprocess.run(cmd, capture_output=True, text=True, env=job_environment())
     assert result.returncode == 0, f"snakemake failed:\n{result.stdout}\n{result.stderr}"
     return workdir
 

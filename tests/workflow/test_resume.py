@@ -11,7 +11,7 @@ import torch
 import xarray as xr
 
 from motorloop.io.artifacts import content_equal
-from tests.workflow.conftest import SNAKEMAKE, snakemake
+from tests.workflow.conftest import SNAKEMAKE, job_environment, snakemake
 
 pytestmark = pytest.mark.workflow
 
@@ -53,7 +53,7 @@ def _start(repo, workdir, *args) -> subprocess.Popen:
            "--configfile", str(repo / "profiles" / "tiny.yaml"), "--cores", "2", *args]
     # its own process group, so that the kill reaches the job Snakemake runs
     return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+                            start_new_session=True, env=job_environment())
 
 
 def _kill_after_checkpoint(process: subprocess.Popen, workdir, timeout_s=600) -> int:
