@@ -23,7 +23,6 @@ from motorloop.models.controller import Controller
 from motorloop.tasks.reaching import Conditions, Timing, make_batch
 
 
-
 def _rollout(controller: Controller, conditions: Conditions, timing: Timing, seed: int,
              extra_steps: int = 0, batch_size: int = 512, record_hidden: bool = False):
     rng = np.random.default_rng(seed)
