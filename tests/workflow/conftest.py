@@ -18,7 +18,8 @@ COPIED = ("Snakefile", "config.yaml", "profiles", "workflow", "src")
 
 def pytest_addoption(parser):
     parser.addoption("--update-baselines", action="store_true",
-                     help="rewrite tests/baselines from the tiny run instead of comparing")
+                     help="rewrite tests/baselines from the tiny run on this CPU's own kernels "
+                          "(tiny_run_native: with -m slow) instead of comparing")
 
 
 # torch picks its CPU kernels by machine (AVX-512, AVX2 or portable) and they round differently.
