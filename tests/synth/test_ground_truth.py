@@ -114,10 +114,7 @@ def test_calibrated_states_have_distances_with_the_target_weibulls(state_model):
     error = fit_weibull(np.abs(prepost(50_000) - rot))
     np.testing.assert_allclose([ideal.shape, ideal.scale], [1.062, 2.047], rtol=0.03)
     np.testing.assert_allclose([error.shape, error.scale], [1.504, 4.947], rtol=0.03)
-    # seeded: the same seed gives the same model (checked on fewer Monte Carlo pairs)
-    first, again = (calibrate_state_model((1.062, 2.047), (1.504, 4.947), n_samples=2000,
-                                          seed=0) for _ in range(2))
-    assert first == again
+    assert calibrate_state_model((1.062, 2.047), (1.504, 4.947), seed=0) == model  # seeded
 
 
 def test_the_measured_gain_makes_the_measured_state_the_drawn_one():

@@ -27,6 +27,7 @@ def pytest_addoption(parser):
 # a CPU's own vectorised kernels (tiny_run_native), so every baseline comparison in CI is also a
 # comparison across CPU code paths: a baseline that holds only on the machine that made it fails.
 PORTABLE_KERNELS = {"ATEN_CPU_CAPABILITY": "default"}
+PORTABLE = "DEFAULT"  # what torch.backends.cpu.get_cpu_capability() says on those kernels
 
 
 def job_environment(env: dict | None = None) -> dict[str, str]:
@@ -67,7 +68,7 @@ def tiny_run(repo_copy, tmp_path_factory) -> Path:
     workdir = tmp_path_factory.mktemp("tiny")
     snakemake(repo_copy, workdir)
     kernels = torch_kernels(workdir)
-    assert set(kernels.values()) == {"DEFAULT"}, kernels
+    assert set(kernels.values()) == {PORTABLE}, kernels
     return workdir
 
 

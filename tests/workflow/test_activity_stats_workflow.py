@@ -16,6 +16,7 @@ times), so the bound's test is a strict expected failure until issue 22 is fixed
 import numpy as np
 import pandas as pd
 import pytest
+import xarray as xr
 
 pytestmark = pytest.mark.workflow
 TABLE = "results/p1_pretrain/tables/activity_stats.csv"
@@ -40,9 +41,10 @@ def test_activity_stats_has_every_model_and_every_recorded_session(tiny_run, tab
     assert sorted(table.loc[table.kind == "session", "source"]) == sessions
     assert table.loc[table.kind == "session", "saturated_fraction"].isna().all()
     assert table.loc[table.kind == "model", "saturated_fraction"].between(0, 1).all()
-    spectrum = table[[c for c in table.columns if c.startswith("pc")]].fillna(0).sum(axis=1)
-    # the CSV keeps 6 significant digits: 10 rounded fractions may sum to 1 + 5e-6
-    assert (spectrum <= 1 + 1e-5).all() and (table["top3_variance"] <= 1 + 1e-6).all()
+    # the spectrum from the NetCDF table: the CSV keeps 6 significant digits
+    exact = xr.load_dataset(tiny_run / TABLE.replace(".csv", ".nc"), engine="h5netcdf")
+    spectrum = sum(exact[v].fillna(0) for v in exact.data_vars if v.startswith("pc"))
+    assert (spectrum <= 1 + 1e-9).all() and (exact["top3_variance"] <= 1 + 1e-9).all()
 
 
 # Issue 22 is open: the fine-tuned SR Dense models of the tiny run fail the bound (measured on a

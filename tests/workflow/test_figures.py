@@ -29,7 +29,7 @@ import pytest
 import xarray as xr
 from matplotlib.testing.compare import compare_images
 from tests.conftest import ROOT
-from tests.workflow.conftest import torch_kernels
+from tests.workflow.conftest import PORTABLE, torch_kernels
 
 BASELINES = ROOT / "tests" / "baselines"
 # figures by their path under results/; baselines mirror that path (papers reuse names like fig4)
@@ -81,7 +81,6 @@ TOLERANCES = {
     "cross_paradigm/figure": TRAINED,  # scores of trained models
 }
 ROBOT = "p3_dtdm/figures/fig8"
-PORTABLE = "DEFAULT"  # torch.backends.cpu.get_cpu_capability() on the portable kernels
 
 
 def _plot_data(path):
