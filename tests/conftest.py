@@ -6,6 +6,22 @@ import pytest
 import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
+# pytest-xdist (one worker per core, pyproject.toml) sends each group of tests to one worker, and
+# a worker makes its own copy of every session and module fixture. So each test module is one
+# group, and every test that reads the tiny run (tests/workflow/conftest.py) is in one more, so
+# that one worker makes the run once and the tests that read it follow. The hook adds the group
+# to the tests that request the run as a fixture; a module that reaches it through
+# request.getfixturevalue adds it itself.
+TINY_RUN_GROUP = pytest.mark.xdist_group("tiny_run")
+
+
+@pytest.hookimpl(tryfirst=True)  # before pytest-xdist reads the groups
+def pytest_collection_modifyitems(items):
+    for item in items:
+        if {"tiny_run", "tiny_run_native"} & set(item.fixturenames):
+            item.add_marker(TINY_RUN_GROUP)
+        elif item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
 
 
 @pytest.fixture(scope="session")
@@ -41,6 +57,19 @@ def one_torch_thread():
     import torch
 
     torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def one_blas_thread():
+    """BLAS and OpenMP on one thread, as every rule runs them: the test workers (pytest-xdist,
+    one per core) would otherwise each start a pool as large as the machine, and oversubscribed
+    cores slow BLAS down many times."""
+    import scipy.linalg  # noqa: F401  (loads scipy's own BLAS, so that the limit covers it)
+    import sklearn.utils  # noqa: F401  (loads OpenMP)
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        yield
 
 class TrainingKilled(Exception):
     """Raised inside a SAC round: stands in for a job killed mid-training."""

@@ -16,10 +16,11 @@ import pytest
 import xarray as xr
 
 from motorloop.figures.style import layout_problems
+from tests.conftest import TINY_RUN_GROUP
 
 RESULTS_ENV = "MOTORLOOP_FIGURE_RESULTS"
 # a results folder of one's own needs no workflow run
-pytestmark = [] if os.environ.get(RESULTS_ENV) else [pytest.mark.workflow]
+pytestmark = [] if os.environ.get(RESULTS_ENV) else [pytest.mark.workflow, TINY_RUN_GROUP]
 
 # each figure's path under results/ -> the drawing function its rule calls on the plot data
 FIGURES = {

@@ -28,7 +28,7 @@ import numpy as np
 import pytest
 import xarray as xr
 from matplotlib.testing.compare import compare_images
-from tests.conftest import ROOT
+from tests.conftest import ROOT, TINY_RUN_GROUP
 from tests.workflow.conftest import PORTABLE, torch_kernels
 
 BASELINES = ROOT / "tests" / "baselines"
@@ -160,6 +160,7 @@ def _baseline_kernels(path) -> str:
 
 
 @pytest.mark.workflow
+@TINY_RUN_GROUP  # the run is requested by name (getfixturevalue)
 @pytest.mark.parametrize("run", ["tiny_run",
                                  pytest.param("tiny_run_native", marks=pytest.mark.slow)])
 @pytest.mark.parametrize("figure", FIGURES)
