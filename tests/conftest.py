@@ -15,7 +15,6 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY_RUN_GROUP = pytest.mark.xdist_group("tiny_run")
 
 
-@pytest.hookimpl(tryfirst=True)  # before pytest-xdist reads the groups
 def pytest_collection_modifyitems(items):
     for item in items:
         if {"tiny_run", "tiny_run_native"} & set(item.fixturenames):

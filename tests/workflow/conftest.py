@@ -62,9 +62,25 @@ def repo_copy(tmp_path_factory) -> Path:
     return repo
 
 
+def _claim_the_tiny_run(tmp_path_factory) -> None:
+    """Fail where a second pytest-xdist worker of this session starts the tiny run: its readers
+    are one xdist group (tests/conftest.py), so a second run means that the group was lost."""
+    worker = os.environ.get("PYTEST_XDIST_WORKER")
+    if worker is None:
+        return
+    claim = tmp_path_factory.getbasetemp().parent / "tiny_run_worker"  # shared by the workers
+    try:
+        with open(claim, "x") as file:
+            file.write(worker)
+    except FileExistsError:
+        pytest.fail(f"worker {worker} was asked for the tiny run that worker {claim.read_text()} "
+                    "makes: the tests that read it are no longer one xdist group")
+
+
 @pytest.fixture(scope="session")
 def tiny_run(repo_copy, tmp_path_factory) -> Path:
     """Working directory of a finished tiny run, every job on torch's portable kernels."""
+    _claim_the_tiny_run(tmp_path_factory)
     workdir = tmp_path_factory.mktemp("tiny")
     snakemake(repo_copy, workdir)
     kernels = torch_kernels(workdir)

@@ -42,6 +42,6 @@ dependencies:
       - imageio==2.38.2
       - gymnasium==1.4.0
       - pytest==9.2.0
-      - pytest-xdist==3.8.0
+      - pytest-xdist==3.9.0
       - dsa-metric==2.0.2
       - stable-baselines3==2.9.2
