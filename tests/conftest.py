@@ -70,6 +70,7 @@ def one_blas_thread():
     with threadpool_limits(limits=1):
         yield
 
+
 class TrainingKilled(Exception):
     """Raised inside a SAC round: stands in for a job killed mid-training."""
 

@@ -12,11 +12,9 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 
 import numpy as np
-import torch
 import xarray as xr
 from scipy import stats
 
-from motorloop.analysis.weibull import fit_weibull_torch
 from motorloop.stats.bootstrap import check_level
 from motorloop.stats.rank_tests import _ad_tabulated
 
@@ -57,7 +55,13 @@ def bootstrap_interval(statistic, n_items: int, n_boot: int, confidence_level: f
 
 
 def _fast_weibull(d: np.ndarray) -> tuple[float, float]:
-    # the Newton MLE of the robot's DTDM update; scipy's fit equals it (tests) but is slower
+    # the Newton MLE of the robot's DTDM update; scipy's fit equals it (tests) but is slower.
+    # torch is imported here, as in motorloop.analysis.weibull, so that the P3 steps that draw
+    # no Weibull intervals do not pay its import time (seconds a job)
+    import torch
+
+    from motorloop.analysis.weibull import fit_weibull_torch
+
     with torch.no_grad():
         k, lam = fit_weibull_torch(torch.as_tensor(d, dtype=torch.float64))
     return float(k), float(lam)
