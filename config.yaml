@@ -415,9 +415,9 @@ musim:
     # The controller kept: the last round's (the paper does not say). Not "best", the evaluated
     # policy with the lowest MSE on the training speeds: those evaluations are the deterministic
     # runs on the training speeds that kinematics.csv and delay.csv report, so the kept number
-    # would be the best of many draws of a swinging evaluation (µSim: 3.87 cm² kept, 17.3 the
-    # median of its 16 evaluations). The tables give the median and the last evaluations beside
-    # the kept one (musim.evaluations).
+    # would be the best of many draws of a swinging evaluation (µSim, kept so before: 3.87 cm²,
+    # 17.3 the median of its 16 evaluations). The tables give the median and the last
+    # evaluations beside the kept one (musim.evaluations).
     keep: last
     critic_input: observation # what the critics read: the policy's observation, or state
     delay_ramp_start: null    # delay curriculum start round; null: the full delay from round 0
@@ -456,11 +456,12 @@ musim:
     musim: workflow/checkpoints/musim/musim.pt
     nusim: workflow/checkpoints/musim/nusim.pt
     musim_delay: workflow/checkpoints/musim/musim_delay.pt
-  # The policy each committed file holds: µSim's and the delayed controller's were kept at their
-  # best evaluation on the training speeds (keep: best) and are not retrained with keep: last
-  # yet (ηµSim's is); a run that loads one reports it with this keep, whatever musim.sac.keep
-  # says (README there). Its tables give the median and the last evaluations beside the kept one.
-  pretrained_keep: {musim: best, nusim: last, musim_delay: best}
+  # The policy each committed file holds: µSim's and ηµSim's are their last round's (keep: last);
+  # the delayed controller's was kept at its best evaluation on the training speeds (keep: best)
+  # and is not retrained with keep: last yet; a run that loads one reports it with this keep,
+  # whatever musim.sac.keep says (README there). Its tables give the median and the last
+  # evaluations beside the kept one.
+  pretrained_keep: {musim: last, nusim: last, musim_delay: best}
   openloop:
     # P2 §2.2 baseline 1: the goal-driven open-loop RNN (refs. [20, 21]) trained to turn the speed
     # scalar (the task input µSim sees, Hz) into the recorded EMG of the training speeds

@@ -717,7 +717,7 @@ properties:
         additionalProperties: {type: string, minLength: 1}
       pretrained_keep:
         type: object
-        default: {musim: best, nusim: last, musim_delay: best}
+        default: {musim: last, nusim: last, musim_delay: best}
         description: "controller name -> the keep (last or best) its committed file was kept with; a run that loads the file uses it instead of musim.sac.keep (absent: musim.sac.keep)"
         additionalProperties: {type: string, enum: [last, best]}
       openloop:
