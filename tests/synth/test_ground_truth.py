@@ -117,6 +117,82 @@ def test_calibrated_states_have_distances_with_the_target_weibulls(state_model):
     assert calibrate_state_model((1.062, 2.047), (1.504, 4.947), seed=0) == model  # seeded
 
 
+def test_subject_state_scales_have_the_given_log_spread_and_geometric_mean_one():
+    from scipy import stats
+
+    from motorloop.synth.lift import subject_state_scales
+
+    scales = subject_state_scales(16, 0.3, 0.5, seed=0)
+    assert scales.shape == (2, 16)
+    z = stats.norm.ppf((np.arange(16) + 0.5) / 16)
+    for row, sd in ((0, 0.3), (1, 0.5)):
+        np.testing.assert_allclose(np.sort(np.log(scales[row])), sd * z, atol=1e-12)
+    assert not np.array_equal(np.argsort(scales[0]), np.argsort(scales[1]))  # own orders
+    np.testing.assert_array_equal(subject_state_scales(16, 0.0, 0.0, seed=0), 1.0)
+    np.testing.assert_array_equal(subject_state_scales(16, 0.3, 0.5, seed=0), scales)  # seeded
+    with pytest.raises(ValueError, match="prepost_scale_sd"):
+        subject_state_scales(16, -0.1, 0.0, seed=0)
+
+
+def _subject_states(model, scales, n_prepost, n_rot, rng):
+    """Each subject's pre/post and rotation states under ``model`` and its ``scales``."""
+    prepost = model.floor_deg + scales[0][:, None] * rng.gamma(
+        model.prepost_shape, model.prepost_scale, (scales.shape[1], n_prepost))
+    rot = model.floor_deg + scales[1][:, None] * rng.gamma(
+        model.rot_shape, model.rot_scale, (scales.shape[1], n_rot))
+    return prepost, rot
+
+
+def test_calibrated_states_of_differing_subjects_pool_to_the_target_weibulls():
+    from motorloop.analysis.weibull import fit_weibull
+    from motorloop.synth.lift import calibrate_state_model, subject_state_scales
+
+    scales = subject_state_scales(16, 0.3, 0.3, seed=0)
+    model = calibrate_state_model((1.062, 2.047), (1.504, 4.947), 1.0, scales, seed=0)
+    rng = np.random.default_rng(1)
+    a, b = _subject_states(model, scales, 3000, 0, rng)[0], _subject_states(
+        model, scales, 3000, 0, rng)[0]
+    prepost, rot = _subject_states(model, scales, 3000, 3000, rng)
+    ideal, error = fit_weibull(np.abs(a - b).ravel()), fit_weibull(np.abs(prepost - rot).ravel())
+    np.testing.assert_allclose([ideal.shape, ideal.scale], [1.062, 2.047], rtol=0.03)
+    np.testing.assert_allclose([error.shape, error.scale], [1.504, 4.947], rtol=0.03)
+    # the spread is real: the subjects' own ideal distances differ in scale as their factors
+    own = [fit_weibull(np.abs(a[i] - b[i])).scale for i in range(16)]
+    assert np.corrcoef(np.log(own), np.log(scales[0]))[0, 1] > 0.95
+
+
+def test_differing_subjects_make_the_three_errors_less_collinear():
+    # why the recovery profile spreads the subjects' scales: with one distribution for all, the
+    # 16 subjects' TDM, CVaR and DTDM errors differ by sampling noise only and no deviation has
+    # the paper's three R² (rho' C^-1 rho > 1); with the spread the errors share a factor, the
+    # bound falls to about 1 and about half the designs admit them (the profile's: 0.59)
+    from motorloop.analysis.weibull import (cvar_error, dtdm_error, fit_weibull,
+                                            pairwise_distances, tdm_error)
+    from motorloop.synth.lift import calibrate_state_model, subject_state_scales
+
+    rho = np.sqrt([0.44, 0.46, 0.55])
+
+    def explained(sd, n_designs=5):
+        scales = subject_state_scales(16, sd, sd, seed=0)
+        model = calibrate_state_model((1.062, 2.047), (1.504, 4.947), 1.0, scales, seed=0)
+        rng = np.random.default_rng(7)
+        out = []
+        for _ in range(n_designs):
+            prepost, rot = _subject_states(model, scales, 194, 11, rng)
+            e = []
+            for x, y in zip(prepost, rot):
+                wi, we = fit_weibull(pairwise_distances(x)), fit_weibull(pairwise_distances(x, y))
+                e.append([tdm_error(wi, we), cvar_error(wi, we, 0.1), dtdm_error(wi, we)])
+            z = (np.array(e) - np.mean(e, axis=0)) / np.std(e, axis=0, ddof=1)
+            out.append(rho @ np.linalg.solve(z.T @ z / 15, rho))
+        return np.array(out)
+
+    alike, differing = explained(0.0), explained(0.3)
+    assert np.all(alike > 1.0), alike
+    assert np.median(differing) < 0.6 * np.median(alike), (alike, differing)
+    assert np.any(differing < 1.0), differing
+
+
 def test_the_measured_gain_makes_the_measured_state_the_drawn_one():
     from motorloop.preprocess.kinematics import LiftCriteria, lift_state
     from motorloop.synth.lift import lift_trace, measured_gain

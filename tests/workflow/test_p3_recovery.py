@@ -1,7 +1,6 @@
 """P3 parameter recovery (profiles/p3_recovery.yaml): the generator is configured from the
-paper's distance Weibulls, rotation-state A², lift-bin beta t and the TDM and DTDM relation R²,
-and the P3 stage recovers each within its confidence interval. The paper's CVaR R² is not
-configured: these subjects' errors rule out the three R² together (tested below).
+paper's distance Weibulls, rotation-state A², lift-bin beta t and the TDM, CVaR and DTDM
+relation R², and the P3 stage recovers each within its confidence interval.
 
 This is recovery, not reproduction: it shows that the pipeline would find the paper's numbers
 in data that have them, not that the built-in data have them.
@@ -58,8 +57,9 @@ def test_the_papers_distance_weibulls_are_recovered_within_their_ci(recovery_sta
     row = recovery_stats.loc[(result, quantity)]
     assert row["ci_low"] < row["value"] < row["ci_high"]
     assert row["within_ci"] == 1.0, (result, quantity, row.to_dict())
-    # and the interval is narrow enough to mean something: within 15 % of the value
-    assert row["ci_high"] - row["ci_low"] < 0.15 * row["value"]
+    # and the interval is narrow enough to mean something: at most 40 % of the value wide (the
+    # subjects' spread of scales, profile header, makes the subject bootstrap's 7-33 %)
+    assert row["ci_high"] - row["ci_low"] < 0.4 * row["value"]
     assert np.isclose(row["value"], row["paper_value"], rtol=0.1)
 
 
@@ -95,7 +95,7 @@ def _configured_r2(repo_copy):
     return profile["synth"]["betas"]["deviation_model"]["r2"]
 
 
-@pytest.mark.parametrize("relation", ["tdm", "dtdm"])
+@pytest.mark.parametrize("relation", ["tdm", "cvar", "dtdm"])
 def test_the_configured_relation_r2_is_recovered_within_its_ci(recovery_stats, repo_copy,
                                                                 relation):
     # the generator sets the sizes' R² with each configured error in these very subjects
@@ -112,26 +112,24 @@ def test_the_configured_relation_r2_is_recovered_within_its_ci(recovery_stats, r
     assert rows.loc["slope_ols", "value"] > 0
 
 
-def test_the_papers_three_r2_are_ruled_out_by_the_subjects_errors(recovery_run, repo_copy):
-    # why the profile leaves the CVaR R² out: with these subjects' errors no deviation has the
-    # paper's three R² at once (the TDM error is nearly a linear function of the other two), so
-    # the generator refuses them; the two configured ones it accepts
+def test_the_papers_three_r2_are_configured_and_the_subjects_errors_admit_them(recovery_run,
+                                                                            repo_copy):
+    # the profile configures the paper's three R²; the subjects' spread of state scales is what
+    # lets one deviation have all three (rho' C^-1 rho <= 1 for these subjects' errors)
     errors = xr.open_dataset(recovery_run / ERRORS)
-    columns = {k: errors[f"{k}_error"].values for k in ("tdm", "cvar", "dtdm")}
     paper = read_paper_values()
-    r2 = {k: paper[(f"{k}_vs_beta_deviation", "r2_all")] for k in columns}
-    t = paper[("beta_ttest_lift", "t")]
-    with pytest.raises(ValueError, match="rho' C\\^-1 rho"):
-        deviation_targets(np.column_stack(list(columns.values())), list(r2.values()), t, seed=0)
     configured = _configured_r2(repo_copy)
-    assert set(configured) == {"tdm", "dtdm"}
-    deviation_targets(np.column_stack([columns[k] for k in configured]),
-                      list(configured.values()), t, seed=0)
+    assert configured == {k: paper[(f"{k}_vs_beta_deviation", "r2_all")]
+                          for k in ("tdm", "cvar", "dtdm")}
+    e = np.column_stack([errors[f"{k}_error"].values for k in configured])
+    z = (e - e.mean(axis=0)) / e.std(axis=0, ddof=1)
+    rho = np.sqrt(list(configured.values()))
+    assert rho @ np.linalg.solve(z.T @ z / (len(z) - 1), rho) < 0.9
+    deviation_targets(e, list(configured.values()), paper[("beta_ttest_lift", "t")], seed=0)
 
 
 def test_dtdm_explains_the_deviations_best(recovery_stats):
-    # the paper's claim (DTDM 0.55 above TDM 0.44 and CVaR 0.46) holds for the least-squares
-    # R²; the CVaR R² is not configured (profile header: no deviation has all three)
+    # the paper's claim (DTDM 0.55 above TDM 0.44 and CVaR 0.46) holds for the least-squares R²
     r2 = {k: recovery_stats.loc[(f"{k}_vs_beta_deviation", "r2_ols"), "value"]
           for k in ("tdm", "cvar", "dtdm")}
     assert r2["dtdm"] > max(r2["tdm"], r2["cvar"]), r2

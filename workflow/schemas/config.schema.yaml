@@ -314,6 +314,8 @@ properties:
                   weibull_error: {type: array, items: {type: number, exclusiveMinimum: 0}, minItems: 2, maxItems: 2, description: "(shape, scale) of the error distances (paper §3.1: 1.504, 4.947)"}
                   floor_deg: {type: number, minimum: 0, description: "smallest state (deg), above the measurement noise"}
                   state_a2: {type: ["number", "null"], exclusiveMinimum: 0, default: null, description: "null: no subject offsets; set: the A² of the pooled pre/post vs rotation states (paper §3.1: 89.2), reached by offsetting each subject's states by its own amount, solved at generator time (motorloop.synth.lift.calibrate_subject_offset)"}
+                  prepost_scale_sd: {type: number, minimum: 0, default: 0.0, description: "spread (sd of the log) of the subjects' pre/post state scales: each subject's pre/post gamma draw is multiplied by exp(sd z_i), z_i evenly spaced normal quantiles (motorloop.synth.lift.subject_state_scales); 0: one scale for all. Subjects that differ in how variable their lifts are make their TDM, CVaR and DTDM errors less collinear"}
+                  rot_scale_sd: {type: number, minimum: 0, default: 0.0, description: "the same for the rotation states: subjects that differ in the size of their errors after a switch"}
   preprocess:
     type: object
     additionalProperties: false

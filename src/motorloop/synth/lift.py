@@ -78,7 +78,11 @@ class StateModel:
     of the measured state (max |roll| after lift onset). Subject ``i`` adds
     ``subject_offset_deg * q_i`` to all its states (``q_i`` in [0, 1), its place in the
     offsets): within-subject distances, and so the Weibulls, do not change, but the pooled
-    pre/post and rotation states overlap more, which lowers their A² (0: no offsets).
+    pre/post and rotation states overlap more, which lowers their A² (0: no offsets). With
+    subject scales (:func:`subject_state_scales`), subject ``i``'s pre/post and rotation gamma
+    draws are multiplied by its two scales: subjects differ in how variable their pre/post
+    lifts are and in how large their errors after a switch are, and the gamma parameters are
+    those whose pooled distances have the target Weibulls.
     """
 
     floor_deg: float
@@ -90,11 +94,12 @@ class StateModel:
 
 
 def _distance_weibull(x: np.ndarray, y: np.ndarray | None = None) -> np.ndarray:
-    """Weibull (shape, scale) of |x_i - y_i| (y None: x against x shifted by one), the maximum
+    """Weibull (shape, scale) of |x - y| elementwise (y None: x against x shifted by one along
+    its last axis, so that rows, one per subject, pair only their own states), the maximum
     likelihood fit with location 0 (scipy; the generator sits below the analyses)."""
     import scipy.stats
 
-    d = np.abs(x - (np.roll(x, 1) if y is None else y))
+    d = np.abs(x - (np.roll(x, 1, axis=-1) if y is None else y)).ravel()
     shape, _, scale = scipy.stats.weibull_min.fit(d[d > 0], floc=0.0)
     return np.array([shape, scale])
 
@@ -111,14 +116,45 @@ def _state_a2(prepost: np.ndarray, rot: np.ndarray) -> float:
         return float(stats.anderson_ksamp([prepost, rot], variant="midrank").statistic)
 
 
+def subject_state_scales(n_subjects: int, prepost_sd: float, rot_sd: float,
+                         seed: int) -> np.ndarray:
+    """Each subject's pre/post and rotation state scales, shape (2, n_subjects).
+
+    Row 0 is ``exp(prepost_sd * z_i)``, row 1 ``exp(rot_sd * z'_i)``; ``z`` and ``z'`` are the
+    standard normal quantiles at ``(k + 0.5) / n_subjects``, each in an order of the seed's own
+    (so each row's geometric mean is 1 and its log-spread is the sd whatever the draw; sd 0:
+    every scale 1).
+    """
+    from scipy import stats
+
+    for name, sd in (("prepost_scale_sd", prepost_sd), ("rot_scale_sd", rot_sd)):
+        if not sd >= 0:
+            raise ValueError(f"{name}: expected a value >= 0, got {sd}")
+    z = stats.norm.ppf((np.arange(n_subjects) + 0.5) / n_subjects)
+    return np.exp(np.array([float(sd) * np.random.default_rng([seed, 4, row]).permutation(z)
+                            for row, sd in enumerate((prepost_sd, rot_sd))]))
+
+
+def _checked_scales(subject_scales, n_subjects: int) -> np.ndarray:
+    """``subject_scales`` as a (2, ``n_subjects``) array of positive values (None: all 1)."""
+    if subject_scales is None:
+        return np.ones((2, n_subjects))
+    m = np.asarray(subject_scales, dtype=float)
+    if m.shape != (2, n_subjects) or not np.all(m > 0):
+        raise ValueError(f"subject_scales: expected (2, {n_subjects}) positive values, got {m}")
+    return m
+
+
 def calibrate_subject_offset(model: StateModel, state_a2: float, subject_q, n_prepost: int,
-                             n_rot: int, n_repeats: int = 10, seed: int = 0) -> StateModel:
+                             n_rot: int, subject_scales=None, n_repeats: int = 10,
+                             seed: int = 0) -> StateModel:
     """``model`` with the subject offset whose pooled pre/post vs rotation A² is ``state_a2``.
 
     The A² of each candidate offset is the mean over ``n_repeats`` Monte Carlo designs of the
     subjects ``subject_q`` (their places in the offsets, as :func:`simulate_lift_table` draws
-    them), ``n_prepost`` pre/post and ``n_rot`` rotation states each, from fixed uniforms; the
-    offset is found by Brent's method (the A² falls as the offset grows).
+    them; ``subject_scales``: their state scales, None for none), ``n_prepost`` pre/post and
+    ``n_rot`` rotation states each, from fixed uniforms; the offset is found by Brent's method
+    (the A² falls as the offset grows).
 
     Raises
     ------
@@ -131,11 +167,13 @@ def calibrate_subject_offset(model: StateModel, state_a2: float, subject_q, n_pr
     if not state_a2 > 0 or q.ndim != 1 or q.size < 1 or min(n_prepost, n_rot) < 1:
         raise ValueError(f"state_a2: expected a value > 0, subjects and states, got "
                          f"{state_a2}, {q.size} subjects, {n_prepost}/{n_rot} states")
+    m = _checked_scales(subject_scales, q.size)
     u = np.random.default_rng([seed, 1]).uniform(1e-9, 1 - 1e-9,
                                                  (int(n_repeats), q.size, n_prepost + n_rot))
-    prepost = model.floor_deg + model.prepost_scale * stats.gamma.ppf(u[..., :n_prepost],
-                                                                      model.prepost_shape)
-    rot = model.floor_deg + model.rot_scale * stats.gamma.ppf(u[..., n_prepost:], model.rot_shape)
+    prepost = model.floor_deg + m[0, :, None] * model.prepost_scale * stats.gamma.ppf(
+        u[..., :n_prepost], model.prepost_shape)
+    rot = model.floor_deg + m[1, :, None] * model.rot_scale * stats.gamma.ppf(
+        u[..., n_prepost:], model.rot_shape)
 
     def excess(offset):
         shift = offset * q[:, None]
@@ -154,14 +192,16 @@ def calibrate_subject_offset(model: StateModel, state_a2: float, subject_q, n_pr
 
 
 def calibrate_state_model(weibull_ideal, weibull_error, floor_deg: float = 1.0,
-                          n_samples: int = 20_000, seed: int = 0) -> StateModel:
+                          subject_scales=None, n_samples: int = 20_000,
+                          seed: int = 0) -> StateModel:
     """The state distributions whose distances have the given Weibulls (location 0).
 
     The ideal distances are |x - x'| of two pre/post states, the error distances |x - y| of a
-    pre/post and a rotation state (as :mod:`motorloop.dtdm.states` takes them). The gamma shape
-    and scale of each are found by Nelder-Mead on the log-parameters, the Weibull fitted to
-    ``n_samples`` Monte Carlo pairs drawn from fixed uniforms (so the objective is smooth and
-    the same seed gives the same result): first the pre/post distribution from
+    pre/post and a rotation state, both of one subject, pooled over the subjects (as
+    :mod:`motorloop.dtdm.states` takes them). The gamma shape and scale of each are found by
+    Nelder-Mead on the log-parameters, the Weibull fitted to ``n_samples`` Monte Carlo pairs
+    drawn from fixed uniforms (so the objective is smooth and the same seed gives the same
+    result), split evenly over the subjects: first the pre/post distribution from
     ``weibull_ideal``, then the rotation distribution from ``weibull_error``.
 
     Parameters
@@ -170,6 +210,9 @@ def calibrate_state_model(weibull_ideal, weibull_error, floor_deg: float = 1.0,
         Targets, e.g. the paper's (1.062, 2.047) and (1.504, 4.947) (§3.1).
     floor_deg : float
         Smallest state, >= 0 (keeps every state above the measurement noise).
+    subject_scales : array_like, shape (2, n_subjects), optional
+        Each subject's pre/post and rotation state scales (:func:`subject_state_scales`); None:
+        one subject, scales 1.
     n_samples : int
     seed : int
 
@@ -185,11 +228,15 @@ def calibrate_state_model(weibull_ideal, weibull_error, floor_deg: float = 1.0,
                          f"got {weibull_ideal}, {weibull_error}")
     if not floor_deg >= 0:
         raise ValueError(f"floor_deg: expected a value >= 0, got {floor_deg}")
-    u = np.random.default_rng(seed).uniform(1e-9, 1 - 1e-9, (2, int(n_samples)))
+    m = _checked_scales(subject_scales,
+                        1 if subject_scales is None else np.shape(subject_scales)[-1])
+    n_subjects = m.shape[1]
+    u = np.random.default_rng(seed).uniform(
+        1e-9, 1 - 1e-9, (2, n_subjects, max(2, int(n_samples) // n_subjects)))
 
-    def draw(log_params, row):
+    def draw(log_params, row):  # row 0: pre/post states, 1: rotation states; one subject a row
         k, theta = np.exp(log_params)
-        return floor_deg + theta * stats.gamma.ppf(u[row], k)
+        return floor_deg + m[row][:, None] * theta * stats.gamma.ppf(u[row], k)
 
     def solve(loss, start):
         return optimize.minimize(loss, start, method="Nelder-Mead",
@@ -218,13 +265,15 @@ def measured_gain(onset_s: float, params: dict) -> float:
 
 
 def _state_model_peaks(model: StateModel, trial_index: np.ndarray, rng,
-                       offset_q: float = 0.0) -> np.ndarray:
+                       offset_q: float = 0.0, scales=(1.0, 1.0)) -> np.ndarray:
     """Signed target states (deg) of one run's trials under ``model`` (a subject at
-    ``offset_q`` of the offsets)."""
+    ``offset_q`` of the offsets, with pre/post and rotation scales ``scales``)."""
     rot = trial_index % SWITCH_EVERY == 0
     side = np.where((trial_index // SWITCH_EVERY) % 2 == 0, 1.0, -1.0)
-    state = np.where(rot, rng.gamma(model.rot_shape, model.rot_scale, trial_index.size),
-                     rng.gamma(model.prepost_shape, model.prepost_scale, trial_index.size))
+    state = np.where(rot, scales[1] * rng.gamma(model.rot_shape, model.rot_scale,
+                                                trial_index.size),
+                     scales[0] * rng.gamma(model.prepost_shape, model.prepost_scale,
+                                           trial_index.size))
     return side * (model.floor_deg + model.subject_offset_deg * offset_q + state)
 
 
@@ -248,12 +297,16 @@ def simulate_lift_table(subjects: list[SubjectAdaptation], n_runs: int, trials_p
     scaled by :func:`measured_gain` so that the measured state is the drawn one. With its
     ``state_a2`` too, the subjects' states are offset (:func:`calibrate_subject_offset`, on
     the states the conditions analyse, :func:`analysed_state_counts`, less the no-lift
-    fraction) so that the pooled pre/post vs rotation A² is ``state_a2``.
+    fraction) so that the pooled pre/post vs rotation A² is ``state_a2``. With its
+    ``prepost_scale_sd`` and ``rot_scale_sd``, each subject's pre/post and rotation states have
+    scales of their own (:func:`subject_state_scales`), and the calibrations draw with them.
     """
     rng = np.random.default_rng(seed)
     spec = params.get("state_model")
+    scales = subject_state_scales(len(subjects), (spec or {}).get("prepost_scale_sd", 0.0),
+                                  (spec or {}).get("rot_scale_sd", 0.0), seed)
     model = None if spec is None else calibrate_state_model(
-        spec["weibull_ideal"], spec["weibull_error"], spec["floor_deg"], seed=seed)
+        spec["weibull_ideal"], spec["weibull_error"], spec["floor_deg"], scales, seed=seed)
     offset_q = np.zeros(len(subjects))
     if spec is not None and spec.get("state_a2") is not None:
         # the subjects' places in the offsets: evenly spread, in an order of their own seed
@@ -262,13 +315,13 @@ def simulate_lift_table(subjects: list[SubjectAdaptation], n_runs: int, trials_p
         keep = 1.0 - params["no_lift_fraction"]
         model = calibrate_subject_offset(model, spec["state_a2"], offset_q,
                                          max(1, round(keep * n_prepost)),
-                                         max(1, round(keep * n_rot)), seed=seed)
+                                         max(1, round(keep * n_rot)), scales, seed=seed)
     frames = []
     trial_index = np.arange(trials_per_run)
     for s, subject in enumerate(subjects):
         for run in range(1, n_runs + 1):
             peaks = (peak_roll(subject, trial_index, rng) if model is None
-                     else _state_model_peaks(model, trial_index, rng, offset_q[s]))
+                     else _state_model_peaks(model, trial_index, rng, offset_q[s], scales[:, s]))
             lifted = rng.random(trials_per_run) >= params["no_lift_fraction"]
             for i in trial_index:
                 onset = rng.uniform(*params["lift_onset_s"])
