@@ -159,6 +159,11 @@ def test_calibrated_states_of_differing_subjects_pool_to_the_target_weibulls():
     # the spread is real: the subjects' own ideal distances differ in scale as their factors
     own = [fit_weibull(np.abs(a[i] - b[i])).scale for i in range(16)]
     assert np.corrcoef(np.log(own), np.log(scales[0]))[0, 1] > 0.95
+    # a spread too wide for the target: the pooled distances of the scaled subjects are more
+    # spread than any gamma states make them, and the calibration says so
+    with pytest.raises(ValueError, match="weibull_error: no gamma states reach"):
+        calibrate_state_model((1.062, 2.047), (1.504, 4.947), 1.0,
+                              subject_state_scales(16, 0.0, 0.6, seed=0), n_samples=1000)
 
 
 def test_differing_subjects_make_the_three_errors_less_collinear():
