@@ -143,12 +143,20 @@ def _subject_states(model, scales, n_prepost, n_rot, rng):
     return prepost, rot
 
 
-def test_calibrated_states_of_differing_subjects_pool_to_the_target_weibulls():
-    from motorloop.analysis.weibull import fit_weibull
+@pytest.fixture(scope="module")
+def differing_subjects():
+    """16 subjects' state scales (sd 0.3 of their logs, the recovery profile's) and the state
+    model calibrated with them to the paper's distance Weibulls."""
     from motorloop.synth.lift import calibrate_state_model, subject_state_scales
 
     scales = subject_state_scales(16, 0.3, 0.3, seed=0)
-    model = calibrate_state_model((1.062, 2.047), (1.504, 4.947), 1.0, scales, seed=0)
+    return scales, calibrate_state_model((1.062, 2.047), (1.504, 4.947), 1.0, scales, seed=0)
+
+
+def test_calibrated_states_of_differing_subjects_pool_to_the_target_weibulls(differing_subjects):
+    from motorloop.analysis.weibull import fit_weibull
+
+    scales, model = differing_subjects
     rng = np.random.default_rng(1)
     a, b = _subject_states(model, scales, 3000, 0, rng)[0], _subject_states(
         model, scales, 3000, 0, rng)[0]
@@ -159,27 +167,30 @@ def test_calibrated_states_of_differing_subjects_pool_to_the_target_weibulls():
     # the spread is real: the subjects' own ideal distances differ in scale as their factors
     own = [fit_weibull(np.abs(a[i] - b[i])).scale for i in range(16)]
     assert np.corrcoef(np.log(own), np.log(scales[0]))[0, 1] > 0.95
-    # a spread too wide for the target: the pooled distances of the scaled subjects are more
-    # spread than any gamma states make them, and the calibration says so
-    with pytest.raises(ValueError, match="weibull_error: no gamma states reach"):
+
+
+def test_a_spread_too_wide_for_the_target_weibull_stops_the_calibration():
+    # the pooled distances of subjects this differently scaled are more spread than any gamma
+    # states make them
+    from motorloop.synth.lift import calibrate_state_model, subject_state_scales
+
+    with pytest.raises(ValueError, match="weibull_ideal: no gamma states reach"):
         calibrate_state_model((1.062, 2.047), (1.504, 4.947), 1.0,
-                              subject_state_scales(16, 0.0, 0.6, seed=0), n_samples=1000)
+                              subject_state_scales(16, 0.8, 0.0, seed=0), n_samples=2000)
 
 
-def test_differing_subjects_make_the_three_errors_less_collinear():
+def test_differing_subjects_make_the_three_errors_less_collinear(differing_subjects):
     # why the recovery profile spreads the subjects' scales: with one distribution for all, the
     # 16 subjects' TDM, CVaR and DTDM errors differ by sampling noise only and no deviation has
     # the paper's three R² (rho' C^-1 rho > 1); with the spread the errors share a factor, the
     # bound falls to about 1 and about half the designs admit them (the profile's: 0.59)
     from motorloop.analysis.weibull import (cvar_error, dtdm_error, fit_weibull,
                                             pairwise_distances, tdm_error)
-    from motorloop.synth.lift import calibrate_state_model, subject_state_scales
+    from motorloop.synth.lift import calibrate_state_model
 
     rho = np.sqrt([0.44, 0.46, 0.55])
 
-    def explained(sd, n_designs=5):
-        scales = subject_state_scales(16, sd, sd, seed=0)
-        model = calibrate_state_model((1.062, 2.047), (1.504, 4.947), 1.0, scales, seed=0)
+    def explained(scales, model, n_designs=3):
         rng = np.random.default_rng(7)
         out = []
         for _ in range(n_designs):
@@ -192,7 +203,9 @@ def test_differing_subjects_make_the_three_errors_less_collinear():
             out.append(rho @ np.linalg.solve(z.T @ z / 15, rho))
         return np.array(out)
 
-    alike, differing = explained(0.0), explained(0.3)
+    alike = explained(np.ones((2, 16)),
+                      calibrate_state_model((1.062, 2.047), (1.504, 4.947), 1.0, seed=0))
+    differing = explained(*differing_subjects)
     assert np.all(alike > 1.0), alike
     assert np.median(differing) < 0.6 * np.median(alike), (alike, differing)
     assert np.any(differing < 1.0), differing

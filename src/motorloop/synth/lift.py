@@ -242,21 +242,22 @@ def calibrate_state_model(weibull_ideal, weibull_error, floor_deg: float = 1.0,
         return optimize.minimize(loss, start, method="Nelder-Mead",
                                  options={"xatol": 1e-4, "fatol": 1e-10, "maxiter": 1000}).x
 
+    def reached(name, distances_weibull, target):
+        # a spread of subject scales too wide for the target (the pooled distances of scaled
+        # gamma states are more spread than any one subject's) leaves the solver far off it
+        if np.max(np.abs(np.log(distances_weibull) - target)) > 0.02:
+            raise ValueError(f"{name}: no gamma states reach (shape, scale) "
+                             f"{np.round(np.exp(target), 3).tolist()} with these subject "
+                             f"scales (closest {np.round(distances_weibull, 3).tolist()}); a "
+                             f"smaller prepost_scale_sd or rot_scale_sd can")
+
     ideal = solve(lambda lp: np.sum((np.log(_distance_weibull(draw(lp, 0))) - targets[0]) ** 2),
                   np.array([0.0, targets[0][1]]))
     x = draw(ideal, 0)
+    reached("weibull_ideal", _distance_weibull(x), targets[0])
     rot = solve(lambda lp: np.sum((np.log(_distance_weibull(x, draw(lp, 1))) - targets[1]) ** 2),
                 np.array([np.log(2.0), targets[1][1] - np.log(2.0)]))
-    # a spread of subject scales too wide for the target (the pooled distances of scaled gamma
-    # states are heavier-tailed than any one subject's) leaves the solver far off it
-    for name, reached, target in (("weibull_ideal", _distance_weibull(x), targets[0]),
-                                  ("weibull_error", _distance_weibull(x, draw(rot, 1)),
-                                   targets[1])):
-        if np.max(np.abs(np.log(reached) - target)) > 0.02:
-            raise ValueError(f"{name}: no gamma states reach (shape, scale) "
-                             f"{np.round(np.exp(target), 3).tolist()} with these subject "
-                             f"scales (closest {np.round(reached, 3).tolist()}); a smaller "
-                             f"prepost_scale_sd or rot_scale_sd can")
+    reached("weibull_error", _distance_weibull(x, draw(rot, 1)), targets[1])
     return StateModel(float(floor_deg), *map(float, np.exp(ideal)), *map(float, np.exp(rot)))
 
 
