@@ -314,8 +314,8 @@ def simulate_lift_table(subjects: list[SubjectAdaptation], n_runs: int, trials_p
     """
     rng = np.random.default_rng(seed)
     spec = params.get("state_model")
-    scales = subject_state_scales(len(subjects), (spec or {}).get("prepost_scale_sd", 0.0),
-                                  (spec or {}).get("rot_scale_sd", 0.0), seed)
+    scales = None if spec is None else subject_state_scales(
+        len(subjects), spec.get("prepost_scale_sd", 0.0), spec.get("rot_scale_sd", 0.0), seed)
     model = None if spec is None else calibrate_state_model(
         spec["weibull_ideal"], spec["weibull_error"], spec["floor_deg"], scales, seed=seed)
     offset_q = np.zeros(len(subjects))
